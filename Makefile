@@ -5,7 +5,7 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 CORES ?= 2
 
-.PHONY: setup run test lint bench bench-peers test-slurm lock clean docs
+.PHONY: setup run test lint bench bench-peers bench-pipeline test-slurm lock clean docs
 
 setup: $(VENV)/.installed
 
@@ -33,6 +33,11 @@ bench: setup
 # Census/SGM beside CNES Pandora (built in benchmarks_out/pandora-venv on first use) and OpenCV.
 bench-peers: setup
 	$(BIN)/python benchmarks/bench_peers.py
+
+# The pipeline on ../shared/data/middlebury-q (or SCENES=DIR): wall, matcher seconds, efficiency.
+SCENES ?= ../shared/data/middlebury-q
+bench-pipeline: setup
+	$(BIN)/python benchmarks/bench_pipeline.py --scenes $(SCENES) --cores $(CORES)
 
 # A real single-node SLURM cluster (root; installs slurm-wlm and munge when missing), a tiny
 # config through profiles/slurm, then the daemons it started are stopped. Not part of `make test`.

@@ -10,6 +10,7 @@ report: "workflow/report/workflow.rst"
 
 
 include: "workflow/rules/common.smk"
+include: "workflow/rules/worker.smk"
 include: "workflow/rules/scenes.smk"
 include: "workflow/rules/match.smk"
 include: "workflow/rules/aggregate.smk"

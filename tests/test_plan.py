@@ -32,3 +32,12 @@ def test_cli_plan(tmp_path, capsys):
     (tmp_path / "bad.yaml").write_text("scenes: [\n")
     assert cli.main(["plan", "--configfile", str(tmp_path / "bad.yaml")]) == 2
     assert "bad.yaml: not a readable YAML config" in capsys.readouterr().err
+
+
+def test_jobs_in_fresh_processes_cost_more():
+    cfg = {"scenes": [{"dataset": "synthetic", "scene": "slanted"}], "methods": ["bm", "bp"], "costs": ["sad"]}
+    forked, fresh = plan.estimate(cfg), plan.estimate(dict(cfg, worker=False))
+    assert fresh["matcher_s"] == forked["matcher_s"]
+    extra = 2 * (plan.PROCESS_COSTS["match"] - plan.MATCH_JOB_S) + 2 * (plan.PROCESS_COSTS["score"] - plan.SCORE_JOB_S)
+    extra += plan.PROCESS_COSTS["scene"] - plan.SCENE_JOB_S + plan.PROCESS_COSTS["aggregate"] - plan.AGGREGATE_S
+    assert fresh["core_s"] - forked["core_s"] == pytest.approx(extra)

@@ -110,8 +110,8 @@ def test_schema_names_no_method_or_cost():
 def test_dry_run_default_config(tmp_path_factory):
     wd = make_workdir(tmp_path_factory, "default")
     counts = dry(wd)
-    assert counts["fetch_scene"] == 8 and counts["score_disparity"] == 8 * 18
-    assert all(counts[f"match_{m}"] == 8 * 3 for m in METHODS)
+    assert counts["fetch_scene"] == 8 and sum(v for k, v in counts.items() if k.startswith("score_")) == 8 * 6
+    assert all(counts[f"match_{m}"] == 8 * 3 and counts[f"score_{m}"] == 8 for m in METHODS)
 
 
 def test_dry_run_extended_config(tmp_path_factory):
@@ -121,7 +121,8 @@ def test_dry_run_extended_config(tmp_path_factory):
     # paper methods x their costs (GF/HOG: no census), sgm x 4 costs, the references x native
     assert counts["match_bm"] == 4 * n and counts["match_gf"] == 3 * n and counts["match_sgm"] == 4 * n
     assert counts["match_opencv_sgbm"] == n and counts["match_opencv_bm"] == n
-    assert counts["score_disparity"] == n * (4 + 4 + 4 + 3 + 3 + 4 + 4 + 1 + 1)
+    # one scoring job per scene x method, for all of its costs
+    assert sum(v for k, v in counts.items() if k.startswith("score_")) == n * 9
 
 
 def test_dry_run_paper_config_needs_no_network(tmp_path_factory):
@@ -143,7 +144,7 @@ def test_dry_run_paper_config_needs_no_network(tmp_path_factory):
 def test_dry_run_middeval3_q_config_offline(tmp_path_factory):
     wd = make_workdir(tmp_path_factory, "mq")
     counts = dry(wd, "--configfile", str(REPO / "config" / "middeval3-q.yaml"))
-    assert counts["fetch_scene"] == 15 and counts["score_disparity"] == 15 * 18 and counts["plot_paper_figure"] == 3
+    assert counts["fetch_scene"] == 15 and counts["score_bp"] == 15 and counts["plot_paper_figure"] == 3
 
 
 @pytest.fixture(scope="module")
@@ -258,8 +259,8 @@ def test_html_report(tiny_run):
 
 def test_target_per_method_runs_only_that_method(tiny_run):
     _, before = tiny_run
-    assert before["match_bp"] == 9 and before["score_disparity"] == 9
-    assert not any(k.startswith("match_") and k != "match_bp" for k in before)
+    assert before["match_bp"] == 9 and before["score_bp"] == 3
+    assert not any(k.startswith(("match_", "score_")) and k not in ("match_bp", "score_bp") for k in before)
 
 
 def test_nothing_to_do_after_run(tiny_run):
@@ -270,8 +271,8 @@ def test_nothing_to_do_after_run(tiny_run):
 def test_forcerun_one_method_reruns_only_it_and_aggregates(tiny_run):
     wd, _ = tiny_run
     counts = dry(wd, "--forcerun", "match_bp", config=TINY)
-    assert counts["match_bp"] == 9 and counts["score_disparity"] == 9
-    assert not any(k.startswith("match_") and k != "match_bp" for k in counts)
+    assert counts["match_bp"] == 9 and counts["score_bp"] == 3
+    assert not any(k.startswith(("match_", "score_")) and k not in ("match_bp", "score_bp") for k in counts)
     assert counts["make_scores_table"] == 1 and counts["make_table3"] == 1
     assert "fetch_scene" not in counts and "preprocess_scene" not in counts
 
@@ -291,7 +292,7 @@ def test_adding_a_scene_runs_only_its_jobs(tiny_run):
     counts = dry(wd, config=cfg)
     assert counts["fetch_scene"] == 1 and counts["preprocess_scene"] == 1
     assert all(counts[f"match_{m}"] == 3 for m in METHODS)
-    assert counts["score_disparity"] == 18
+    assert all(counts[f"score_{m}"] == 1 for m in METHODS)
 
 
 @pytest.mark.parametrize(
@@ -394,7 +395,7 @@ def test_edited_local_scene_reruns_its_jobs(tmp_path_factory):
     img[0, 0] = 255 - img[0, 0]
     io.write_png(src / "a" / "im1.png", img)  # the user edits their scene
     counts = dry(wd, config=cfg)
-    assert counts["fetch_scene"] == 1 and counts["match_bm"] == 1 and counts["score_disparity"] == 1
+    assert counts["fetch_scene"] == 1 and counts["match_bm"] == 1 and counts["score_bm"] == 1
 
 
 def test_truncated_result_is_caught_when_scored(tiny_run):
@@ -408,7 +409,7 @@ def test_truncated_result_is_caught_when_scored(tiny_run):
         p = run_smk(
             wd,
             "--forcerun",
-            "score_disparity",
+            "score_bm",
             "results/scores/synthetic/occlusion/bm-sad.json",
             config=TINY,
             check=False,
@@ -429,3 +430,38 @@ def test_slurm_profile_dry_run(tmp_path_factory):
     assert "Using profile profiles/slurm" in out
     assert re.search(r"rule match_bm:(.|\n)*?mem_mb=\d+(.|\n)*?runtime=\d+", out)
     assert job_counts(out)["match_bm"] == 9
+
+
+def test_worker_and_own_processes_give_identical_results(tmp_path_factory):
+    """Jobs forked from the worker and jobs in their own processes (``worker: false``, as on a
+    cluster) write the same maps bit for bit and the same scores; the worker is gone after."""
+    cfg = {
+        "scenes": [{"dataset": "synthetic", "scene": "occlusion"}],
+        "synthetic": {"width": 64, "height": 48, "ndisp": 12, "seed": 0},
+        "methods": ["bm", "bp", "sgm"],
+        "costs": ["sad", "census"],
+    }
+    runs = {}
+    for worker in (True, False):
+        wd = make_workdir(tmp_path_factory, f"worker-{worker}")
+        run_smk(wd, config=dict(cfg, worker=worker))
+        assert (wd / "logs/worker.log").exists() == worker
+        runs[worker] = wd
+    maps = sorted(p.relative_to(runs[True]) for p in (runs[True] / "results/disparity").rglob("*.pfm"))
+    assert len(maps) == 6
+    for rel in maps:
+        assert (runs[True] / rel).read_bytes() == (runs[False] / rel).read_bytes(), rel
+    timing = ("seconds", "job_seconds", "max_rss_mb")
+    for p in (runs[True] / "results/scores").rglob("*.json"):
+        a = json.loads(p.read_text())
+        b = json.loads((runs[False] / p.relative_to(runs[True])).read_text())
+        assert {k: v for k, v in a.items() if not k.startswith(timing)} == {
+            k: v for k, v in b.items() if not k.startswith(timing)
+        }
+        assert a["max_rss_mb"] > 50  # the job's own process, not the client's (~10 MB)
+    for proc in Path("/proc").glob("[0-9]*"):
+        try:
+            if b"worker.py\0serve" in (proc / "cmdline").read_bytes():
+                assert Path(os.readlink(proc / "cwd")) != runs[True].resolve()
+        except OSError:
+            pass  # gone meanwhile

@@ -3,25 +3,46 @@
 From each method's resource model (:attr:`stereomatch.spec.MethodSpec.seconds_per_gd`, core
 seconds per 1e9 H·W·ndisp) and the scenes' working sizes (generated scenes: their configured
 size; downloaded ones: the dataset's largest full size times the scale, so the estimate errs
-high), plus the fixed cost of a job measured on the 2-core reference machine (a fresh process:
-interpreter, imports, numba's start-up): :data:`MATCH_JOB_S` per match job, :data:`SCORE_JOB_S`
-per scoring job, :data:`SCENE_JOB_S` per fetch/preprocess job, :data:`AGGREGATE_S` for the
-tables and figures at the end.
+high), plus the fixed cost of a job measured on the 2-core reference machine (``make
+bench-pipeline``): :data:`MATCH_JOB_S` per match job, :data:`SCORE_JOB_S` per scoring job (one per
+scene x method), :data:`SCENE_JOB_S` per scene (fetch, preprocess), :data:`AGGREGATE_S` for the
+start and for the tables and figures at the end. Jobs forked from the workflow's worker (the
+default) cost a tenth of jobs in fresh processes (``worker: false``, or a cluster:
+:data:`PROCESS_COSTS`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping
 
-__all__ = ["estimate", "plan_text", "merge_configs", "MATCH_JOB_S", "SCORE_JOB_S", "SCENE_JOB_S", "AGGREGATE_S"]
+__all__ = ["estimate", "plan_text", "merge_configs"]
+__all__ += ["MATCH_JOB_S", "SCORE_JOB_S", "SCENE_JOB_S", "AGGREGATE_S", "PROCESS_COSTS"]
 
-#: Measured fixed cost per job (5 MiddEval3 Q scenes, 90 maps, --cores 2): match 0.87 s above
-#: the matcher's own time, a scoring job 0.6 s, fetch + preprocess of a scene 1.5 s, and the
-#: aggregates (tables, figures) about 25 s of core time.
-MATCH_JOB_S = 0.87
-SCORE_JOB_S = 0.6
-SCENE_JOB_S = 1.5
-AGGREGATE_S = 25.0
+#: Measured fixed cost per job (5 MiddEval3 Q scenes, 90 maps, --cores 2, jobs forked from the
+#: worker): match 0.10 s above the matcher's own time plus ~0.05 s of Snakemake's scheduling, a
+#: scoring job (a scene x method, its 3 maps) 0.2 s, fetch + preprocess of a scene 0.8 s, and the start
+#: (Snakemake, the worker's imports) with the aggregates (tables, figures) about 15 s of core time.
+MATCH_JOB_S = 0.15
+SCORE_JOB_S = 0.2
+SCENE_JOB_S = 0.8
+AGGREGATE_S = 15.0
+#: The same with a fresh Python per job (interpreter, imports, numba's start-up: ~0.9 s each).
+PROCESS_COSTS = dict(match=0.87, score=0.7, scene=1.5, aggregate=25.0)
+
+
+def _local_size(scene: str, cfg: Mapping):
+    """(H, W, ndisp) of a ``local`` scene read from its files; None if they cannot be read."""
+    import cv2
+
+    from .datasets import local
+    from .io import read_calib
+
+    try:
+        files = local.source_files(cfg.get("download", {}).get("base_urls", {}).get("local", ""), scene)
+        img = cv2.imread(str(files["im0.png"]), cv2.IMREAD_UNCHANGED)
+        return img.shape[0], img.shape[1], read_calib(files["calib.txt"]).ndisp
+    except (ValueError, KeyError, OSError, AttributeError):
+        return None
 
 
 def _working_size(entry: Mapping, cfg: Mapping) -> tuple[int, int, int]:
@@ -33,6 +54,8 @@ def _working_size(entry: Mapping, cfg: Mapping) -> tuple[int, int, int]:
     if ds == "synthetic":
         syn = cfg.get("synthetic", {})
         h, w, nd = syn.get("height", 180), syn.get("width", 240), syn.get("ndisp", 32)
+    elif ds == "local" and (size := _local_size(entry["scene"], cfg)) is not None:
+        h, w, nd = size  # the user's files are at hand: their real size
     else:
         h, w, nd = DATASETS[ds].NOMINAL
     nd = entry.get("ndisp", nd)
@@ -63,7 +86,13 @@ def estimate(cfg: Mapping, cores: int = 2) -> dict:
                     per[m]["matcher_s"] += spec.estimate_seconds(h, w, nd)
     jobs = sum(v["jobs"] for v in per.values())
     matcher = sum(v["matcher_s"] for v in per.values())
-    core = matcher + jobs * (MATCH_JOB_S + SCORE_JOB_S) + len(scenes) * SCENE_JOB_S + AGGREGATE_S
+    cost = (
+        dict(match=MATCH_JOB_S, score=SCORE_JOB_S, scene=SCENE_JOB_S, aggregate=AGGREGATE_S)
+        if cfg.get("worker", True)
+        else PROCESS_COSTS
+    )
+    scoring = len(scenes) * sum(1 for v in per.values() if v["jobs"])
+    core = matcher + jobs * cost["match"] + scoring * cost["score"] + len(scenes) * cost["scene"] + cost["aggregate"]
     return dict(per_method=per, jobs=jobs, matcher_s=matcher, core_s=core, wall_s=core / max(1, cores),
                 scenes=len(scenes), cores=cores)  # fmt: skip
 

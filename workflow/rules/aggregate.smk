@@ -11,8 +11,11 @@ rule make_scores_table:
         "logs/make_scores_table.log",
     conda:
         "../envs/stereomatch.yaml"
-    script:
-        "../scripts/make_scores_table.py"
+    params:
+        values=job_params(),
+        files=job_files,
+    shell:
+        worker_shell("make_scores_table")
 
 
 rule make_table3:
@@ -31,8 +34,11 @@ rule make_table3:
         "logs/make_table3.log",
     conda:
         "../envs/stereomatch.yaml"
-    script:
-        "../scripts/make_table3.py"
+    params:
+        values=job_params(),
+        files=job_files,
+    shell:
+        worker_shell("make_table3")
 
 
 rule make_table2:
@@ -48,8 +54,11 @@ rule make_table2:
         "logs/make_table2.log",
     conda:
         "../envs/stereomatch.yaml"
-    script:
-        "../scripts/make_table2.py"
+    params:
+        values=job_params(),
+        files=job_files,
+    shell:
+        worker_shell("make_table2")
 
 
 rule check_claims:
@@ -63,8 +72,11 @@ rule check_claims:
         "logs/check_claims.log",
     conda:
         "../envs/stereomatch.yaml"
-    script:
-        "../scripts/check_claims.py"
+    params:
+        values=job_params(),
+        files=job_files,
+    shell:
+        worker_shell("check_claims")
 
 
 rule plot_disparity_grid:
@@ -83,9 +95,12 @@ rule plot_disparity_grid:
     conda:
         "../envs/stereomatch.yaml"
     params:
-        methods=lambda wildcards: grid_methods(wildcards.cost),
-    script:
-        "../scripts/plot_disparity_grid.py"
+        files=job_files,
+        values=job_params(
+            methods=lambda wildcards: grid_methods(wildcards.cost),
+        ),
+    shell:
+        worker_shell("plot_disparity_grid")
 
 
 rule plot_summary:
@@ -111,8 +126,11 @@ rule plot_summary:
         "logs/plot_summary.log",
     conda:
         "../envs/stereomatch.yaml"
-    script:
-        "../scripts/plot_summary.py"
+    params:
+        values=job_params(),
+        files=job_files,
+    shell:
+        worker_shell("plot_summary")
 
 
 rule export_middeval3:
@@ -128,8 +146,11 @@ rule export_middeval3:
         cost="[A-Z]+",
     conda:
         "../envs/stereomatch.yaml"
-    script:
-        "../scripts/export_middeval3.py"
+    params:
+        values=job_params(),
+        files=job_files,
+    shell:
+        worker_shell("export_middeval3")
 
 
 rule make_reproduction:
@@ -146,8 +167,11 @@ rule make_reproduction:
         "logs/make_reproduction.log",
     conda:
         "../envs/stereomatch.yaml"
-    script:
-        "../scripts/make_reproduction.py"
+    params:
+        values=job_params(),
+        files=job_files,
+    shell:
+        worker_shell("make_reproduction")
 
 
 rule make_table1:
@@ -165,9 +189,12 @@ rule make_table1:
     conda:
         "../envs/stereomatch.yaml"
     params:
-        urls=lambda wildcards: config["download"]["base_urls"],
-    script:
-        "../scripts/make_table1.py"
+        files=job_files,
+        values=job_params(
+            urls=lambda wildcards: config["download"]["base_urls"],
+        ),
+    shell:
+        worker_shell("make_table1")
 
 
 rule make_categories:
@@ -187,9 +214,12 @@ rule make_categories:
     conda:
         "../envs/stereomatch.yaml"
     params:
-        scene_keys=list(SCENES),
-    script:
-        "../scripts/make_categories.py"
+        files=job_files,
+        values=job_params(
+            scene_keys=list(SCENES),
+        ),
+    shell:
+        worker_shell("make_categories")
 
 
 rule plot_paper_summary:
@@ -217,9 +247,12 @@ rule plot_paper_summary:
     conda:
         "../envs/stereomatch.yaml"
     params:
-        scene_keys=list(SCENES),
-    script:
-        "../scripts/plot_paper_summary.py"
+        files=job_files,
+        values=job_params(
+            scene_keys=list(SCENES),
+        ),
+    shell:
+        worker_shell("plot_paper_summary")
 
 
 rule plot_paper_figure:
@@ -238,9 +271,14 @@ rule plot_paper_figure:
     conda:
         "../envs/stereomatch.yaml"
     params:
-        scene_keys=lambda wildcards: paper_scenes(wildcards.cost),
-        methods=lambda wildcards: [
-            m for m in registry.PAPER_METHODS if (m, wildcards.cost) in combinations()
-        ],
-    script:
-        "../scripts/plot_paper_figure.py"
+        files=job_files,
+        values=job_params(
+            scene_keys=lambda wildcards: paper_scenes(wildcards.cost),
+            methods=lambda wildcards: [
+                m
+                for m in registry.PAPER_METHODS
+                if (m, wildcards.cost) in combinations()
+            ],
+        ),
+    shell:
+        worker_shell("plot_paper_figure")

@@ -2,6 +2,7 @@
 # Method and cost names come from stereomatch's registry (entry points), never from a list here.
 
 import copy
+import functools
 import hashlib
 import math
 from pathlib import Path
@@ -241,11 +242,19 @@ def method_params(method):
 # ----------------------------------------------------------------------------------------------
 # resources, from the working size H x W x ndisp
 # ----------------------------------------------------------------------------------------------
+@functools.lru_cache(maxsize=None)
+def _pair_size(path, mtime_ns, size):
+    with np.load(path) as z:
+        h, w = z["left"].shape
+        return h, w, int(z["ndisp"])
+
+
 def _working_size(wildcards, pair=None):
+    # Snakemake re-evaluates resources of every ready job in every scheduling round: read each
+    # preprocessed pair once (per content version), not once per round.
     if pair is not None and Path(pair).exists():
-        with np.load(pair) as z:
-            h, w = z["left"].shape
-            return h, w, int(z["ndisp"])
+        st = Path(pair).stat()
+        return _pair_size(str(pair), st.st_mtime_ns, st.st_size)
     e = scene_entry(wildcards)
     if e["dataset"] == "synthetic":
         syn = config["synthetic"]

@@ -21,26 +21,54 @@ for _method in METHODS:
             mem_mb=match_mem_mb(_method),
             runtime=match_runtime(_method),
         params:
-            method=_method,
-            options=method_params(_method),
-        script:
-            "../scripts/match_pair.py"
+            files=job_files,
+            values=job_params(
+                method=_method,
+                options=method_params(_method),
+            ),
+        shell:
+            worker_shell("match_pair", f"match_{_method}")
 
 
-rule score_disparity:
-    input:
-        disparity="results/disparity/{dataset}/{scene}/{method}-{cost}.pfm",
-        runtime="results/disparity/{dataset}/{scene}/{method}-{cost}.json",
-        benchmark="results/benchmarks/{dataset}/{scene}/{method}-{cost}.tsv",
-        pair="resources/preprocessed/{dataset}/{scene}.npz",
-    output:
-        scores="results/scores/{dataset}/{scene}/{method}-{cost}.json",
-    log:
-        "logs/score_disparity/{dataset}/{scene}/{method}-{cost}.log",
-    conda:
-        "../envs/stereomatch.yaml"
-    params:
-        variant=scene_variant,
-        match_rule=lambda wildcards: f"match_{wildcards.method}",
-    script:
-        "../scripts/score_disparity.py"
+# Scoring: one job per scene x method for all its costs (a handful of milliseconds per map, so a
+# job per map would mostly be job overhead); `--forcerun score_<method>` rescores that method.
+for _method in METHODS:
+    _costs = [c for _, c in combinations([_method])]
+    if not _costs:
+        continue
+
+    rule:
+        name:
+            f"score_{_method}"
+        input:
+            maps=[
+                f"results/disparity/{{dataset}}/{{scene}}/{_method}-{c}.pfm"
+                for c in _costs
+            ],
+            runtimes=[
+                f"results/disparity/{{dataset}}/{{scene}}/{_method}-{c}.json"
+                for c in _costs
+            ],
+            benchmarks=[
+                f"results/benchmarks/{{dataset}}/{{scene}}/{_method}-{c}.tsv"
+                for c in _costs
+            ],
+            pair="resources/preprocessed/{dataset}/{scene}.npz",
+        output:
+            scores=[
+                f"results/scores/{{dataset}}/{{scene}}/{_method}-{c}.json"
+                for c in _costs
+            ],
+        log:
+            f"logs/score/{{dataset}}/{{scene}}/{_method}.log",
+        conda:
+            "../envs/stereomatch.yaml"
+        params:
+            files=job_files,
+            values=job_params(
+                method=_method,
+                costs=_costs,
+                variant=scene_variant,
+            ),
+        shell:
+            worker_shell("score_disparity", f"score_{_method}")

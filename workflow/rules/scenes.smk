@@ -9,9 +9,12 @@ rule fetch_scene:
     conda:
         "../envs/stereomatch.yaml"
     params:
-        fetch=fetch_params,
-    script:
-        "../scripts/fetch_scene.py"
+        files=job_files,
+        values=job_params(
+            fetch=fetch_params,
+        ),
+    shell:
+        worker_shell("fetch_scene")
 
 
 rule preprocess_scene:
@@ -24,7 +27,10 @@ rule preprocess_scene:
     conda:
         "../envs/stereomatch.yaml"
     params:
-        scale=scene_scale,
-        ndisp=scene_ndisp,
-    script:
-        "../scripts/preprocess_scene.py"
+        files=job_files,
+        values=job_params(
+            scale=scene_scale,
+            ndisp=scene_ndisp,
+        ),
+    shell:
+        worker_shell("preprocess_scene")

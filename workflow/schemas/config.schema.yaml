@@ -137,4 +137,10 @@ properties:
     type: integer
     minimum: 1
     default: 1
+  worker:
+    description: >-
+      Local runs fork every job from one warm worker process (workflow/scripts/worker.py)
+      instead of starting a fresh Python per job; false runs each job in its own process.
+    type: boolean
+    default: true
 required: [scenes]

@@ -6,6 +6,7 @@ that was truncated or edited later (whatever its mtime) is caught when it is sco
 
 import json
 import os
+import resource
 
 # Respect the job's thread allocation (numba and OpenCV would use every core otherwise).
 os.environ["NUMBA_NUM_THREADS"] = str(snakemake.threads)
@@ -36,6 +37,8 @@ def main():
                 "ndisp": pair["ndisp"],
                 "options": options,
                 "sha256": sha256_of(snakemake.output.disparity),
+                # this process's peak (a job forked from the worker: its own pages, not the client's)
+                "max_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
             },
             fh,
             indent=1,
