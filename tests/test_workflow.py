@@ -415,7 +415,8 @@ def test_truncated_result_is_caught_when_scored(tiny_run):
             check=False,
         )
         assert p.returncode != 0
-        assert f"{'results/disparity/synthetic/occlusion/bm-sad.pfm'}: changed since it was written" in p.stderr
+        # the console line names the job (rule defined in a loop: its own name, not the loop's last)
+        assert "score_bm synthetic/occlusion: results/disparity/synthetic/occlusion/bm-sad.pfm: changed" in p.stderr
         assert "--forcerun match_bm" in p.stderr
     finally:
         pfm.write_bytes(good)

@@ -21,13 +21,14 @@ for _method in METHODS:
             mem_mb=match_mem_mb(_method),
             runtime=match_runtime(_method),
         params:
+            name=f"match_{_method}",
             files=job_files,
             values=job_params(
                 method=_method,
                 options=method_params(_method),
             ),
         shell:
-            worker_shell("match_pair", f"match_{_method}")
+            worker_shell("match_pair", named=True)
 
 
 # Scoring: one job per scene x method for all its costs (a handful of milliseconds per map, so a
@@ -64,6 +65,7 @@ for _method in METHODS:
         conda:
             "../envs/stereomatch.yaml"
         params:
+            name=f"score_{_method}",
             files=job_files,
             values=job_params(
                 method=_method,
@@ -71,4 +73,4 @@ for _method in METHODS:
                 variant=scene_variant,
             ),
         shell:
-            worker_shell("score_disparity", f"score_{_method}")
+            worker_shell("score_disparity", named=True)

@@ -42,11 +42,13 @@ def job_params(**params):
 job_files = _worker.job_files
 
 
-def worker_shell(script, rule=None):
-    """``shell:`` command running workflow/scripts/SCRIPT.py as a job of ``rule`` (default: the
-    rule named like the script)."""
+def worker_shell(script, named=False):
+    """``shell:`` command running workflow/scripts/SCRIPT.py as this job. Its rule's name is
+    the script's, or with ``named`` the rule's ``params.name`` (rules defined in a loop: the
+    command is formatted when the job runs, after the loop variable has moved on)."""
+    rule_name = "{params.name}" if named else script
     return (
-        f"{shlex.quote(PYTHON)} {shlex.quote(str(WORKER))} run {script} {rule or script} "
+        f"{shlex.quote(PYTHON)} {shlex.quote(str(WORKER))} run {script} {rule_name} "
         "{threads} {log:q} {params.values:q} {params.files:q}"
     )
 
