@@ -19,6 +19,15 @@ def _energy(labels, data, s, disc, quadratic):
     return data[np.arange(len(d)), d].sum() + pair.sum()
 
 
+def _single_level(data, iterations, s, disc, quadratic, reference):
+    """Labels of ``iterations`` BP iterations on one level from zero messages ((D, H, W) data)."""
+    runner = (bp._ReferenceLevels if reference else bp._EdgeLevels)(
+        data.shape[0], iterations, (np.float32(s), np.float32(disc), quadratic)
+    )
+    runner.start(data.shape[1:])
+    return runner.run(data, last=True)[0]
+
+
 @pytest.mark.parametrize("quadratic", [False, True], ids=["linear", "quadratic"])
 @pytest.mark.parametrize("vertical", [False, True], ids=["row", "column"])
 @pytest.mark.parametrize("reference", [False, True], ids=["kernel", "numpy"])
@@ -29,12 +38,7 @@ def test_min_sum_exact_on_a_chain(rng, quadratic, vertical, reference):
         unary = rng.random((n, D)).astype(np.float32)
         # data term in the (D, H, W) layout, messages in (H, W, D)
         data = np.ascontiguousarray(unary.T[:, None, :] if not vertical else unary.T[:, :, None])
-        msgs = [np.zeros(data.shape[1:] + (D,), np.float32) for _ in range(4)]
-        sweep = bp._half_sweep_reference if reference else bp._half_sweep
-        for _ in range(2 * n):
-            for parity in (0, 1):
-                sweep(data, *msgs, parity, np.float32(s), np.float32(disc), quadratic)
-        labels = (bp._beliefs_reference if reference else bp._beliefs_argmin)(data, *msgs)[0].ravel()
+        labels = _single_level(data, 2 * n, s, disc, quadratic, reference).ravel()
         best = min(itertools.product(range(D), repeat=n), key=lambda p: _energy(p, unary, s, disc, quadratic))
         assert _energy(labels, unary, s, disc, quadratic) == pytest.approx(
             _energy(best, unary, s, disc, quadratic), abs=1e-5
@@ -58,11 +62,7 @@ def test_loopy_bp_near_the_exhaustive_optimum_on_a_tiny_grid(rng):
     hits, gaps = 0, []
     for _trial in range(12):
         unary = rng.random((D, H, W)).astype(np.float32)
-        msgs = [np.zeros((H, W, D), np.float32) for _ in range(4)]
-        for _ in range(20):
-            for parity in (0, 1):
-                bp._half_sweep(unary, *msgs, parity, np.float32(s), np.float32(disc), False)
-        labels = bp._beliefs_argmin(unary, *msgs)[0].astype(int)
+        labels = _single_level(unary, 20, s, disc, False, False).astype(int)
         all_e = energies(labelings, unary)
         e_bp = energies(labels[None], unary)[0]
         e_wta = energies(np.argmin(unary, axis=0)[None], unary)[0]
@@ -75,6 +75,8 @@ def test_loopy_bp_near_the_exhaustive_optimum_on_a_tiny_grid(rng):
 @pytest.mark.parametrize("cost", COSTS)
 @pytest.mark.parametrize("smoothness", ["linear", "quadratic"])
 def test_kernel_gives_same_labels_as_reference(rng, cost, smoothness):
+    """The compiled kernels keep one message per edge (two volumes), the reference four incoming
+    messages per pixel: the same labels, including odd sizes at every level."""
     for _trial in range(2):
         right = rng.uniform(0, 255, (17, 29))
         left = np.roll(right, 2, axis=1) + rng.normal(0, 8, right.shape)
@@ -165,7 +167,16 @@ def test_bad_options(opts, msg):
 def test_memory_budget_stops_before_work():
     img = np.zeros((100, 200))
     need = bp.memory_needed((100, 200), 50)
-    assert need == 5 * 100 * 200 * 50 * 4 + 16 * 100 * 200 * 4
-    with pytest.raises(MemoryError, match=r"needs about 0\.02 GiB, over the memory budget of 0\.00 GiB"):
+    assert need == 3 * 100 * 200 * 50 * 4 + 16 * 100 * 200 * 4
+    with pytest.raises(MemoryError, match=r"needs about 0\.01 GiB, over the memory budget of 0\.00 GiB"):
         match(img, img, method="bp", cost="sad", ndisp=50, memory_budget=1e6)
     assert bp.available_memory() > 0
+
+
+@pytest.mark.parametrize("iterations, levels", [(0, 3), (1, 1), (1, 4), (3, 2)])
+@pytest.mark.parametrize("shape", [(16, 30), (17, 29), (9, 40)])
+def test_edge_layout_matches_reference_for_any_schedule(rng, iterations, levels, shape):
+    right = rng.uniform(0, 255, shape)
+    left = np.roll(right, 3, axis=1) + rng.normal(0, 6, shape)
+    kw = dict(method="bp", cost="sad", ndisp=6, levels=levels, iterations=iterations, disc=3.0, subpixel=True)
+    np.testing.assert_array_equal(match(left, right, **kw), match(left, right, reference=True, **kw))

@@ -36,13 +36,21 @@ MiddEval3 Q scenes (README, "How the defaults were chosen"): held-out mean bad-2
 20.5 %, MSE 19.2 %, NCC 10.9 %, census 6.5 %.
 
 Memory. Storage is float32: the data term in the (L, H, W) layout of the cost slices (written
-slice by slice, no transposed copy) and four incoming-message volumes in the (H, W, L) layout
-(each pixel's message contiguous), 5 × H W L × 4 bytes at the peak, reached once when the
-finest level starts. The coarse data terms are summed from the cost slices as they stream (the
-full-size data term is computed only after the coarse levels are done and their data freed),
-and a finer level's messages replace its parent's one direction at a time, so nothing grows
-with the number of iterations or levels. A request that would exceed ``memory_budget`` (bytes;
-default: the machine's available memory) stops before any work with an error naming both.
+slice by slice, no transposed copy) and the messages in an *edge* layout: one (H, W, L) volume
+for the vertical edges and one for the horizontal ones, a single slot per edge. Each edge joins
+a pixel of each colour, and of its two messages only the one sent last is ever read again (the
+receiver reads it in the next half-sweep, then overwrites it with its answer), so a pixel's new
+message replaces, in place, the one it has just read from that neighbour. What the usual four
+incoming-message volumes per pixel would still hold is kept only where it is needed: in the
+last half-sweep of a coarse level the senders' incoming messages (``cap``, half the pixels, a
+quarter of the fine size) for the next level's start, and at the finest level the senders'
+beliefs. Peak: 3 × H W L × 4 bytes (was 5 with four message volumes), reached when the finest
+level starts; the labels are the same as with four volumes (the numpy reference keeps four and
+the tests compare). The coarse data terms are summed from the cost slices as they stream (the
+full-size data term is computed only after the coarse levels are done and their data freed), so
+nothing grows with the number of iterations or levels. A request that would exceed
+``memory_budget`` (bytes; default: the machine's available memory) stops before any work with
+an error naming both.
 
 Implementations: compiled numba kernels (``cache=True``, rows in parallel) and a plain-numpy
 reference (``reference=True``) that gives the same labels (the same arithmetic per
@@ -169,10 +177,48 @@ def _send(tot, m_in, out, f, h, s, disc, quadratic, v, z):  # pragma: no cover -
 _LANES = 8  # pixels whose linear distance transforms run side by side (the DT is a serial chain)
 
 
+@numba.njit(cache=True, inline="always")
+def _edge(V, Hz, zero, y, x, direction):  # pragma: no cover - compiled
+    """The message on the edge from (y, x) towards ``direction`` (0 up, 1 down, 2 left, 3 right);
+    ``zero`` past the border (nothing is ever sent from outside the image)."""
+    H, W = V.shape[0], V.shape[1]
+    if direction == 0:
+        return V[y - 1, x] if y > 0 else zero
+    if direction == 1:
+        return V[y, x] if y < H - 1 else zero
+    if direction == 2:
+        return Hz[y, x - 1] if x > 0 else zero
+    return Hz[y, x] if x < W - 1 else zero
+
+
+@numba.njit(cache=True, inline="always")
+def _belief(tot, best, cb, y, x):  # pragma: no cover - compiled
+    """Label (first minimum) and its cost with its two neighbours' (inf past the ends)."""
+    D = tot.shape[0]
+    b = 0
+    for d in range(1, D):
+        if tot[d] < tot[b]:
+            b = d
+    best[y, x] = b
+    cb[1, y, x] = tot[b]
+    cb[0, y, x] = tot[b - 1] if b > 0 else np.inf
+    cb[2, y, x] = tot[b + 1] if b < D - 1 else np.inf
+
+
 @numba.njit(cache=True, parallel=True, nogil=True)
-def _half_sweep(data, mu, md, ml, mr, parity, s, disc, quadratic):  # pragma: no cover - compiled
-    H, W, D = mu.shape
+def _sweep(data, V, Hz, parity, s, disc, quadratic, mode, cap, best, cb):  # pragma: no cover - compiled
+    """Pixels of one checkerboard colour send their four messages, in the edge layout.
+
+    ``V[y, x]`` holds the message on the edge (y, x)-(y + 1, x), ``Hz[y, x]`` the one on
+    (y, x)-(y, x + 1): each edge joins one pixel of each colour, and of its two messages only
+    the one the last half-sweep sent is ever read again, so one slot per edge suffices and a
+    pixel's new message to a neighbour overwrites, in place, the one it just read from it.
+    ``mode`` 1 also copies each sender's four incoming messages into ``cap[direction, y, x // 2]``
+    (for the next finer level), ``mode`` 2 its beliefs into ``best`` and ``cb``.
+    """
+    H, W, D = V.shape
     s32, disc32 = np.float32(s), np.float32(disc)
+    zero = np.zeros(D, np.float32)
     K = _LANES
     for y in numba.prange(H):
         x0 = (y + parity) % 2
@@ -184,23 +230,29 @@ def _half_sweep(data, mu, md, ml, mr, parity, s, disc, quadratic):  # pragma: no
             v = np.empty(D, np.int64)
             z = np.empty(D + 1, np.float64)
             for x in range(x0, W, 2):
-                b, c, e, g = mu[y, x], md[y, x], ml[y, x], mr[y, x]
+                b, c = _edge(V, Hz, zero, y, x, 0), _edge(V, Hz, zero, y, x, 1)
+                e, g = _edge(V, Hz, zero, y, x, 2), _edge(V, Hz, zero, y, x, 3)
                 for d in range(D):
                     tot1[d] = data[d, y, x] + b[d] + c[d] + e[d] + g[d]
+                if mode == 1:
+                    cap[0, y, x // 2], cap[1, y, x // 2], cap[2, y, x // 2], cap[3, y, x // 2] = b, c, e, g
+                elif mode == 2:
+                    _belief(tot1, best, cb, y, x)
                 if y > 0:
-                    _send(tot1, b, md[y - 1, x], f1, h, s32, disc32, True, v, z)
+                    _send(tot1, b, b, f1, h, s32, disc32, True, v, z)
                 if y < H - 1:
-                    _send(tot1, c, mu[y + 1, x], f1, h, s32, disc32, True, v, z)
+                    _send(tot1, c, c, f1, h, s32, disc32, True, v, z)
                 if x > 0:
-                    _send(tot1, e, mr[y, x - 1], f1, h, s32, disc32, True, v, z)
+                    _send(tot1, e, e, f1, h, s32, disc32, True, v, z)
                 if x < W - 1:
-                    _send(tot1, g, ml[y, x + 1], f1, h, s32, disc32, True, v, z)
+                    _send(tot1, g, g, f1, h, s32, disc32, True, v, z)
             continue
         # Linear smoothness: K pixels at a time in a (D, K) layout, so the forward and backward
         # passes run K independent chains (vectorised), each with the exact per-pixel arithmetic.
         tot = np.zeros((D, K), np.float32)
         f = np.zeros((D, K), np.float32)
         hmin = np.zeros(K, np.float32)
+        col = np.empty(D, np.float32)
         for c0 in range(0, npix, K):
             kk = min(K, npix - c0)
             # data term first, d outer: the K pixels of one d share a cache line of the (D, H, W) slice
@@ -209,21 +261,21 @@ def _half_sweep(data, mu, md, ml, mr, parity, s, disc, quadratic):  # pragma: no
                     tot[d, k] = data[d, y, x0 + 2 * (c0 + k)]
             for k in range(kk):
                 x = x0 + 2 * (c0 + k)
+                mu, md = _edge(V, Hz, zero, y, x, 0), _edge(V, Hz, zero, y, x, 1)
+                ml, mr = _edge(V, Hz, zero, y, x, 2), _edge(V, Hz, zero, y, x, 3)
                 for d in range(D):
-                    tot[d, k] = (((tot[d, k] + mu[y, x, d]) + md[y, x, d]) + ml[y, x, d]) + mr[y, x, d]
+                    tot[d, k] = (((tot[d, k] + mu[d]) + md[d]) + ml[d]) + mr[d]
+                if mode == 1:
+                    cap[0, y, x // 2], cap[1, y, x // 2], cap[2, y, x // 2], cap[3, y, x // 2] = mu, md, ml, mr
+                elif mode == 2:
+                    for d in range(D):
+                        col[d] = tot[d, k]
+                    _belief(col, best, cb, y, x)
             for direction in range(4):
                 if (direction == 0 and y == 0) or (direction == 1 and y == H - 1):
                     continue
                 for k in range(kk):
-                    x = x0 + 2 * (c0 + k)
-                    if direction == 0:
-                        src = mu[y, x]
-                    elif direction == 1:
-                        src = md[y, x]
-                    elif direction == 2:
-                        src = ml[y, x]
-                    else:
-                        src = mr[y, x]
+                    src = _edge(V, Hz, zero, y, x0 + 2 * (c0 + k), direction)
                     m = np.float32(np.inf)
                     for d in range(D):
                         hd = tot[d, k] - src[d]
@@ -239,61 +291,60 @@ def _half_sweep(data, mu, md, ml, mr, parity, s, disc, quadratic):  # pragma: no
                         f[d, k] = min(f[d, k], f[d + 1, k] + s32)
                 for k in range(kk):
                     x = x0 + 2 * (c0 + k)
-                    if direction == 0:
-                        dst = md[y - 1, x]
-                    elif direction == 1:
-                        dst = mu[y + 1, x]
-                    elif direction == 2:
-                        if x == 0:
-                            continue
-                        dst = mr[y, x - 1]
-                    else:
-                        if x == W - 1:
-                            continue
-                        dst = ml[y, x + 1]
-                    cap = hmin[k] + disc32
+                    if (direction == 2 and x == 0) or (direction == 3 and x == W - 1):
+                        continue
+                    dst = _edge(V, Hz, zero, y, x, direction)  # the slot just read: replaced in place
+                    cap_k = hmin[k] + disc32
                     for d in range(D):
                         fd = f[d, k]
-                        dst[d] = (fd if fd < cap else cap) - hmin[k]
+                        dst[d] = (fd if fd < cap_k else cap_k) - hmin[k]
 
 
 @numba.njit(cache=True, parallel=True, nogil=True)
-def _upsample(coarse, h, w):  # pragma: no cover - compiled
-    """Messages of a finer level: each pixel starts from its 2 x 2 parent's."""
-    D = coarse.shape[2]
-    out = np.empty((h, w, D), np.float32)
+def _beliefs(data, V, Hz, parity, best, cb):  # pragma: no cover - compiled
+    """Beliefs of the pixels of colour ``parity`` (-1: every pixel) from the edge messages."""
+    H, W, D = V.shape
+    zero = np.zeros(D, np.float32)
+    for y in numba.prange(H):
+        tot = np.empty(D, np.float32)
+        for x in range(W):
+            if parity >= 0 and (y + x) % 2 != parity:
+                continue
+            mu, md = _edge(V, Hz, zero, y, x, 0), _edge(V, Hz, zero, y, x, 1)
+            ml, mr = _edge(V, Hz, zero, y, x, 2), _edge(V, Hz, zero, y, x, 3)
+            for d in range(D):
+                tot[d] = (((data[d, y, x] + mu[d]) + md[d]) + ml[d]) + mr[d]
+            _belief(tot, best, cb, y, x)
+
+
+@numba.njit(cache=True, parallel=True, nogil=True)
+def _refine(Vc, Hc, cap, h, w):  # pragma: no cover - compiled
+    """Edge messages of the next finer (h, w) level: a pixel of colour 0 starts with its 2 x 2
+    parent's incoming messages (from the coarse edges if the parent is of colour 0, else as
+    ``cap`` kept them in the coarse level's last half-sweep); colour 1's are overwritten before
+    they are read."""
+    hc, wc, D = Vc.shape
+    V = np.empty((h, w, D), np.float32)
+    Hz = np.empty((h, w, D), np.float32)
+    zero = np.zeros(D, np.float32)
     for y in numba.prange(h):
         for x in range(w):
-            src = coarse[y // 2, x // 2]
-            for d in range(D):
-                out[y, x, d] = src[d]
-    return out
-
-
-@numba.njit(cache=True, parallel=True, nogil=True)
-def _beliefs_argmin(data, mu, md, ml, mr):  # pragma: no cover - compiled
-    H, W, D = mu.shape
-    out = np.empty((H, W), np.int32)
-    c_prev = np.empty((H, W), np.float32)
-    c_best = np.empty((H, W), np.float32)
-    c_next = np.empty((H, W), np.float32)
-    for y in numba.prange(H):
-        row = np.empty((W, D), np.float32)
-        for d in range(D):  # gather the row of the (D, H, W) data term once, d outer
-            for x in range(W):
-                row[x, d] = data[d, y, x]
-        for x in range(W):
-            tot = row[x]
-            best = 0
-            for d in range(D):
-                tot[d] = (((tot[d] + mu[y, x, d]) + md[y, x, d]) + ml[y, x, d]) + mr[y, x, d]
-                if tot[d] < tot[best]:
-                    best = d
-            out[y, x] = best
-            c_best[y, x] = tot[best]
-            c_prev[y, x] = tot[best - 1] if best > 0 else np.inf
-            c_next[y, x] = tot[best + 1] if best < D - 1 else np.inf
-    return out, c_prev, c_best, c_next
+            for vertical in (True, False):
+                last = y == h - 1 if vertical else x == w - 1
+                dst = V[y, x] if vertical else Hz[y, x]
+                if last:
+                    dst[:] = 0
+                    continue
+                if (y + x) % 2 == 0:  # (y, x) is colour 0: its message from below / the right
+                    py, px, direction = y // 2, x // 2, 1 if vertical else 3
+                elif vertical:  # (y + 1, x) is colour 0: its message from above
+                    py, px, direction = (y + 1) // 2, x // 2, 0
+                else:  # (y, x + 1): from the left
+                    py, px, direction = y // 2, (x + 1) // 2, 2
+                src = _edge(Vc, Hc, zero, py, px, direction) if (py + px) % 2 == 0 else cap[direction, py, px // 2]
+                for d in range(D):
+                    dst[d] = src[d]
+    return V, Hz
 
 
 # ----------------------------------------------------------------------------------------------
@@ -349,6 +400,64 @@ def _beliefs_reference(data, mu, md, ml, mr):
 
 
 # ----------------------------------------------------------------------------------------------
+# one level after the other (compiled edge layout; numpy reference with four message arrays)
+# ----------------------------------------------------------------------------------------------
+class _EdgeLevels:
+    """Compiled levels: two edge-message volumes (:func:`_sweep`), refined level to level."""
+
+    def __init__(self, ndisp, iterations, args):
+        self.ndisp, self.iterations, self.args = ndisp, iterations, args
+        self.V = self.Hz = self.cap = None
+
+    def start(self, shape):
+        if self.V is None:
+            self.V, self.Hz = (np.zeros(shape + (self.ndisp,), np.float32) for _ in range(2))
+        else:  # peak: the fine edges (2 volumes) + the coarse edges and cap (1/4 + 1/4)
+            self.V, self.Hz = _refine(self.V, self.Hz, self.cap, *shape)
+            self.cap = None
+
+    def run(self, data, last):
+        """``iterations`` at this level; the last one keeps what the next step needs: the senders'
+        incoming messages (``cap``, for the finer level) or, at the finest level, their beliefs
+        (the other colour's come from the edges after it). Returns the beliefs when ``last``."""
+        D, h, w = data.shape
+        mode = 2 if last else 1
+        cap = np.zeros((4, h, (w + 1) // 2, D) if mode == 1 else (4, 1, 1, 1), np.float32)
+        best = np.zeros((h, w) if last else (1, 1), np.int32)
+        cb = np.full((3, h, w) if last else (3, 1, 1), np.inf, np.float32)
+        for it in range(self.iterations):
+            for parity in (0, 1):
+                keep = mode if (it == self.iterations - 1 and parity == 1) else 0
+                _sweep(data, self.V, self.Hz, parity, *self.args, keep, cap, best, cb)
+        if not last:
+            self.cap = cap
+            return None
+        _beliefs(data, self.V, self.Hz, 0 if self.iterations else -1, best, cb)
+        return best, cb[0], cb[1], cb[2]
+
+
+class _ReferenceLevels:
+    """Plain-numpy levels: four incoming-message arrays per pixel, upsampled level to level."""
+
+    def __init__(self, ndisp, iterations, args):
+        self.ndisp, self.iterations, self.args = ndisp, iterations, args
+        self.msgs = None
+
+    def start(self, shape):
+        if self.msgs is None:
+            self.msgs = [np.zeros(shape + (self.ndisp,), np.float32) for _ in range(4)]
+        else:
+            h, w = shape
+            self.msgs = [np.ascontiguousarray(m.repeat(2, 0).repeat(2, 1)[:h, :w]) for m in self.msgs]
+
+    def run(self, data, last):
+        for _ in range(self.iterations):
+            for parity in (0, 1):
+                _half_sweep_reference(data, *self.msgs, parity, *self.args)
+        return _beliefs_reference(data, *self.msgs) if last else None
+
+
+# ----------------------------------------------------------------------------------------------
 # driver
 # ----------------------------------------------------------------------------------------------
 def available_memory() -> int:
@@ -364,9 +473,11 @@ def available_memory() -> int:
 
 
 def memory_needed(shape: tuple[int, int], ndisp: int) -> int:
-    """Peak bytes of :func:`match_bp`: data term + four message volumes, float32, plus images."""
+    """Peak bytes of :func:`match_bp`: the data term and two edge-message volumes (float32), or
+    the same three volumes while a level is refined (fine edges, coarse edges and ``cap``), plus
+    images and beliefs."""
     h, w = shape
-    return 5 * h * w * ndisp * 4 + 16 * h * w * 4
+    return 3 * h * w * ndisp * 4 + 16 * h * w * 4
 
 
 def _level_shapes(shape: tuple[int, int], levels: int) -> list[tuple[int, int]]:
@@ -435,15 +546,8 @@ def match_bp(
         for d, c in cost_slices(left, right, ndisp, cost, windows=(window,)):
             yield d, lam32 * np.minimum(c, tau32)
 
-    sweep = _half_sweep_reference if reference else _half_sweep
     args = (np.float32(s), np.float32(disc), quadratic)
-
-    def run(data, msgs):
-        for _ in range(iterations):
-            for parity in (0, 1):
-                sweep(data, *msgs, parity, *args)
-
-    msgs = None
+    levels_run = _ReferenceLevels(ndisp, iterations, args) if reference else _EdgeLevels(ndisp, iterations, args)
     if len(shapes) > 1:
         # Coarse data terms straight from the streamed slices: the full-size volume is not held.
         coarse = [np.empty((ndisp,) + shp, np.float32) for shp in shapes[1:]]
@@ -453,24 +557,14 @@ def match_bp(
                 cur = _sum_2x2(cur)
                 vol[d] = cur
         for k in range(len(coarse) - 1, -1, -1):
-            shp = shapes[k + 1]
-            msgs = (
-                [np.zeros(shp + (ndisp,), np.float32) for _ in range(4)]
-                if msgs is None
-                else [_upsample(m, *shp) for m in msgs]
-            )
-            run(coarse[k], msgs)
+            levels_run.start(shapes[k + 1])
+            levels_run.run(coarse[k], last=False)
             coarse[k] = None  # free this level's data before the finer level allocates
-    if msgs is None:
-        msgs = [np.zeros(left.shape + (ndisp,), np.float32) for _ in range(4)]
-    else:
-        for i in range(4):  # one direction at a time: peak = 4 fine + 1/4 coarse volumes
-            msgs[i] = _upsample(msgs[i], *left.shape)
+    levels_run.start(left.shape)  # the coarse messages are freed here, before the data term
     data = np.empty((ndisp,) + left.shape, np.float32)
     for d, c in data_slices():
         data[d] = c
-    run(data, msgs)
-    best, c_prev, c_best, c_next = (_beliefs_reference if reference else _beliefs_argmin)(data, *msgs)
+    best, c_prev, c_best, c_next = levels_run.run(data, last=True)
     if subpixel:
         from ..costs import subpixel_parabola
 
