@@ -81,8 +81,8 @@ def main(argv=None) -> int:
     print("| cost | 741x500x70 s | / SGBM | 1482x1000x140 s | scale (8x work) | peak RSS above interpreter (GiB) |")
     print("|---|---|---|---|---|---|")
     for cost in args.costs.split(","):
-        t_q = median_seconds(lambda: match(l, r, method="bp", cost=cost, ndisp=70), args.repeat)
-        t_f = median_seconds(lambda: match(l2, r2, method="bp", cost=cost, ndisp=140), max(1, args.repeat // 2))
+        t_q = median_seconds(lambda c=cost: match(l, r, method="bp", cost=c, ndisp=70), args.repeat)
+        t_f = median_seconds(lambda c=cost: match(l2, r2, method="bp", cost=c, ndisp=140), max(1, args.repeat // 2))
         p = subprocess.run([sys.executable, "-c", _CHILD, cost], capture_output=True, text=True)
         peak = json.loads(p.stdout.strip().splitlines()[-1]) if p.returncode == 0 else None
         above = f"{(peak['peak_kb'] - peak['before_kb']) / 2**20:.2f}" if peak else p.stderr.strip()[-200:]
