@@ -9,6 +9,7 @@ rule make_scores_table:
         ),
     log:
         "logs/make_scores_table.log",
+    localrule: True
     conda:
         "../envs/stereomatch.yaml"
     params:
@@ -32,6 +33,7 @@ rule make_table3:
         tex="results/tables/table3.tex",
     log:
         "logs/make_table3.log",
+    localrule: True
     conda:
         "../envs/stereomatch.yaml"
     params:
@@ -52,6 +54,7 @@ rule make_table2:
         ),
     log:
         "logs/make_table2.log",
+    localrule: True
     conda:
         "../envs/stereomatch.yaml"
     params:
@@ -70,6 +73,7 @@ rule check_claims:
         ),
     log:
         "logs/check_claims.log",
+    localrule: True
     conda:
         "../envs/stereomatch.yaml"
     params:
@@ -92,6 +96,7 @@ rule plot_disparity_grid:
         ),
     log:
         "logs/plot_disparity_grid/{dataset}/{scene}/{cost}.log",
+    localrule: True
     conda:
         "../envs/stereomatch.yaml"
     params:
@@ -124,6 +129,7 @@ rule plot_summary:
         ),
     log:
         "logs/plot_summary.log",
+    localrule: True
     conda:
         "../envs/stereomatch.yaml"
     params:
@@ -144,6 +150,7 @@ rule export_middeval3:
     wildcard_constraints:
         method="[A-Z]+",
         cost="[A-Z]+",
+    localrule: True
     conda:
         "../envs/stereomatch.yaml"
     params:
@@ -165,6 +172,7 @@ rule make_reproduction:
         ),
     log:
         "logs/make_reproduction.log",
+    localrule: True
     conda:
         "../envs/stereomatch.yaml"
     params:
@@ -186,6 +194,7 @@ rule make_table1:
         ),
     log:
         "logs/make_table1.log",
+    localrule: True
     conda:
         "../envs/stereomatch.yaml"
     params:
@@ -211,6 +220,7 @@ rule make_categories:
         ),
     log:
         "logs/make_categories.log",
+    localrule: True
     conda:
         "../envs/stereomatch.yaml"
     params:
@@ -244,6 +254,7 @@ rule plot_paper_summary:
         ),
     log:
         "logs/plot_paper_summary.log",
+    localrule: True
     conda:
         "../envs/stereomatch.yaml"
     params:
@@ -268,6 +279,7 @@ rule plot_paper_figure:
         "logs/plot_paper_figure/fig{number}_{cost}.log",
     wildcard_constraints:
         number="[345]",
+    localrule: True
     conda:
         "../envs/stereomatch.yaml"
     params:

@@ -62,6 +62,7 @@ for _method in METHODS:
             ],
         log:
             f"logs/score/{{dataset}}/{{scene}}/{_method}.log",
+        localrule: True
         conda:
             "../envs/stereomatch.yaml"
         params:

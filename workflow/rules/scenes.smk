@@ -6,6 +6,7 @@ rule fetch_scene:
     log:
         "logs/fetch_scene/{dataset}/{scene}.log",
     retries: 0
+    localrule: True
     conda:
         "../envs/stereomatch.yaml"
     params:
@@ -24,6 +25,7 @@ rule preprocess_scene:
         pair="resources/preprocessed/{dataset}/{scene}.npz",
     log:
         "logs/preprocess_scene/{dataset}/{scene}.log",
+    localrule: True
     conda:
         "../envs/stereomatch.yaml"
     params:

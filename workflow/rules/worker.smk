@@ -54,8 +54,10 @@ def worker_shell(script, named=False):
 
 
 def start_worker():
-    """Start the worker for a local, non-deployed run (``worker: false`` turns it off)."""
-    if not config["worker"] or not workflow.local_exec or _DEPLOYED:
+    """Start the worker for the jobs this Snakemake process runs itself: every job of a local
+    run, the local rules of a cluster run (``worker: false`` turns it off; not with conda or
+    container deployment, whose jobs need their own environment)."""
+    if not config["worker"] or _DEPLOYED:
         return
     folder = tempfile.mkdtemp(
         prefix="stereomatch-worker-"
@@ -74,6 +76,7 @@ def start_worker():
     with open(os.path.join(folder, "pid"), "w") as fh:
         fh.write(str(proc.pid))
     os.environ[_worker.ENV] = path
+    os.environ[_worker.OWNER] = str(os.getpid())
 
     def stop():
         if proc.poll() is None:

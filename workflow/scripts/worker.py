@@ -31,6 +31,7 @@ import sys
 import time
 
 ENV = "STEREOMATCH_WORKER"
+OWNER = "STEREOMATCH_WORKER_OWNER"  # the Snakemake process whose local jobs may use the worker
 TRACE = "STEREOMATCH_JOB_TRACE"
 SCRIPTS = os.path.dirname(os.path.abspath(__file__))
 
@@ -133,6 +134,24 @@ def _ready(path: str, timeout: float = 120.0) -> bool:
     return True
 
 
+def _local_job(owner: str) -> bool:
+    """Whether this client descends from the Snakemake process ``owner`` (a job of its local
+    executor): a cluster job inherits the environment, even on the same host, but must run
+    where the cluster put it, not in the worker."""
+    pid = os.getppid()
+    for _ in range(8):
+        if str(pid) == owner:
+            return True
+        try:
+            with open(f"/proc/{pid}/stat") as fh:
+                pid = int(fh.read().rsplit(")", 1)[1].split()[1])
+        except (OSError, ValueError, IndexError):
+            return not os.path.isdir("/proc")  # no /proc to ask (not Linux): trust the environment
+        if pid <= 1:
+            return False
+    return False
+
+
 def _run_via_worker(path: str, request: dict):
     """Exit status of the job run by the worker at ``path``; None if no worker answers there."""
     if not _ready(path):
@@ -188,7 +207,7 @@ def _client(argv) -> int:
     request.update(params=json.loads(params), files=json.loads(files))
     request.update(cwd=os.getcwd(), env=dict(os.environ))
     path = os.environ.get(ENV)
-    if path:
+    if path and _local_job(os.environ.get(OWNER, "")):
         rc = _run_via_worker(path if script in LIGHT else path + ".late", request)
         if rc is not None:
             return rc

@@ -192,6 +192,21 @@ def _edge(V, Hz, zero, y, x, direction):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, inline="always")
+def _slot(H, W, y, x, direction):  # pragma: no cover - compiled
+    """(volume, row, column) in ``E`` of the edge from (y, x) towards ``direction``; volume -1
+    past the border. Scalar indices, not views: a view per pixel would update the array's
+    reference count, an atomic that the threads contend for."""
+    y, x = np.int64(y), np.int64(x)
+    if direction == 0:
+        return (np.int64(0), y - 1, x) if y > 0 else (np.int64(-1), y, x)
+    if direction == 1:
+        return (np.int64(0), y, x) if y < H - 1 else (np.int64(-1), y, x)
+    if direction == 2:
+        return (np.int64(1), y, x - 1) if x > 0 else (np.int64(-1), y, x)
+    return (np.int64(1), y, x) if x < W - 1 else (np.int64(-1), y, x)
+
+
+@numba.njit(cache=True, inline="always")
 def _belief(tot, best, cb, y, x):  # pragma: no cover - compiled
     """Label (first minimum) and its cost with its two neighbours' (inf past the ends)."""
     D = tot.shape[0]
@@ -206,16 +221,17 @@ def _belief(tot, best, cb, y, x):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, parallel=True, nogil=True)
-def _sweep(data, V, Hz, parity, s, disc, quadratic, mode, cap, best, cb):  # pragma: no cover - compiled
+def _sweep(data, E, parity, s, disc, quadratic, mode, cap, best, cb):  # pragma: no cover - compiled
     """Pixels of one checkerboard colour send their four messages, in the edge layout.
 
-    ``V[y, x]`` holds the message on the edge (y, x)-(y + 1, x), ``Hz[y, x]`` the one on
-    (y, x)-(y, x + 1): each edge joins one pixel of each colour, and of its two messages only
+    ``E[0, y, x]`` (``V``) holds the message on the edge (y, x)-(y + 1, x), ``E[1, y, x]``
+    (``Hz``) the one on (y, x)-(y, x + 1): each edge joins one pixel of each colour, and of its two messages only
     the one the last half-sweep sent is ever read again, so one slot per edge suffices and a
     pixel's new message to a neighbour overwrites, in place, the one it just read from it.
     ``mode`` 1 also copies each sender's four incoming messages into ``cap[direction, y, x // 2]``
     (for the next finer level), ``mode`` 2 its beliefs into ``best`` and ``cb``.
     """
+    V, Hz = E[0], E[1]
     H, W, D = V.shape
     s32, disc32 = np.float32(s), np.float32(disc)
     zero = np.zeros(D, np.float32)
@@ -261,13 +277,18 @@ def _sweep(data, V, Hz, parity, s, disc, quadratic, mode, cap, best, cb):  # pra
                     tot[d, k] = data[d, y, x0 + 2 * (c0 + k)]
             for k in range(kk):
                 x = x0 + 2 * (c0 + k)
-                mu, md = _edge(V, Hz, zero, y, x, 0), _edge(V, Hz, zero, y, x, 1)
-                ml, mr = _edge(V, Hz, zero, y, x, 2), _edge(V, Hz, zero, y, x, 3)
-                for d in range(D):
-                    tot[d, k] = (((tot[d, k] + mu[d]) + md[d]) + ml[d]) + mr[d]
-                if mode == 1:
-                    cap[0, y, x // 2], cap[1, y, x // 2], cap[2, y, x // 2], cap[3, y, x // 2] = mu, md, ml, mr
-                elif mode == 2:
+                for direction in range(4):  # tot = (((data + up) + down) + left) + right
+                    a, yy, xx = _slot(H, W, y, x, direction)
+                    if a >= 0:
+                        for d in range(D):
+                            tot[d, k] += E[a, yy, xx, d]
+                    else:
+                        for d in range(D):
+                            tot[d, k] += np.float32(0.0)
+                    if mode == 1:
+                        for d in range(D):
+                            cap[direction, y, x // 2, d] = E[a, yy, xx, d] if a >= 0 else np.float32(0.0)
+                if mode == 2:
                     for d in range(D):
                         col[d] = tot[d, k]
                     _belief(col, best, cb, y, x)
@@ -275,10 +296,10 @@ def _sweep(data, V, Hz, parity, s, disc, quadratic, mode, cap, best, cb):  # pra
                 if (direction == 0 and y == 0) or (direction == 1 and y == H - 1):
                     continue
                 for k in range(kk):
-                    src = _edge(V, Hz, zero, y, x0 + 2 * (c0 + k), direction)
+                    a, yy, xx = _slot(H, W, y, x0 + 2 * (c0 + k), direction)
                     m = np.float32(np.inf)
                     for d in range(D):
-                        hd = tot[d, k] - src[d]
+                        hd = tot[d, k] - (E[a, yy, xx, d] if a >= 0 else np.float32(0.0))
                         f[d, k] = hd
                         if hd < m:
                             m = hd
@@ -290,19 +311,19 @@ def _sweep(data, V, Hz, parity, s, disc, quadratic, mode, cap, best, cb):  # pra
                     for k in range(K):
                         f[d, k] = min(f[d, k], f[d + 1, k] + s32)
                 for k in range(kk):
-                    x = x0 + 2 * (c0 + k)
-                    if (direction == 2 and x == 0) or (direction == 3 and x == W - 1):
+                    a, yy, xx = _slot(H, W, y, x0 + 2 * (c0 + k), direction)
+                    if a < 0:
                         continue
-                    dst = _edge(V, Hz, zero, y, x, direction)  # the slot just read: replaced in place
-                    cap_k = hmin[k] + disc32
+                    cap_k = hmin[k] + disc32  # the slot just read is replaced in place
                     for d in range(D):
                         fd = f[d, k]
-                        dst[d] = (fd if fd < cap_k else cap_k) - hmin[k]
+                        E[a, yy, xx, d] = (fd if fd < cap_k else cap_k) - hmin[k]
 
 
 @numba.njit(cache=True, parallel=True, nogil=True)
-def _beliefs(data, V, Hz, parity, best, cb):  # pragma: no cover - compiled
+def _beliefs(data, E, parity, best, cb):  # pragma: no cover - compiled
     """Beliefs of the pixels of colour ``parity`` (-1: every pixel) from the edge messages."""
+    V, Hz = E[0], E[1]
     H, W, D = V.shape
     zero = np.zeros(D, np.float32)
     for y in numba.prange(H):
@@ -318,14 +339,15 @@ def _beliefs(data, V, Hz, parity, best, cb):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, parallel=True, nogil=True)
-def _refine(Vc, Hc, cap, h, w):  # pragma: no cover - compiled
+def _refine(Ec, cap, h, w):  # pragma: no cover - compiled
     """Edge messages of the next finer (h, w) level: a pixel of colour 0 starts with its 2 x 2
     parent's incoming messages (from the coarse edges if the parent is of colour 0, else as
     ``cap`` kept them in the coarse level's last half-sweep); colour 1's are overwritten before
     they are read."""
-    hc, wc, D = Vc.shape
-    V = np.empty((h, w, D), np.float32)
-    Hz = np.empty((h, w, D), np.float32)
+    Vc, Hc = Ec[0], Ec[1]
+    D = Vc.shape[2]
+    E = np.empty((2, h, w, D), np.float32)
+    V, Hz = E[0], E[1]
     zero = np.zeros(D, np.float32)
     for y in numba.prange(h):
         for x in range(w):
@@ -344,7 +366,7 @@ def _refine(Vc, Hc, cap, h, w):  # pragma: no cover - compiled
                 src = _edge(Vc, Hc, zero, py, px, direction) if (py + px) % 2 == 0 else cap[direction, py, px // 2]
                 for d in range(D):
                     dst[d] = src[d]
-    return V, Hz
+    return E
 
 
 # ----------------------------------------------------------------------------------------------
@@ -403,17 +425,17 @@ def _beliefs_reference(data, mu, md, ml, mr):
 # one level after the other (compiled edge layout; numpy reference with four message arrays)
 # ----------------------------------------------------------------------------------------------
 class _EdgeLevels:
-    """Compiled levels: two edge-message volumes (:func:`_sweep`), refined level to level."""
+    """Compiled levels: the two edge-message volumes ``E`` (:func:`_sweep`), refined level to level."""
 
     def __init__(self, ndisp, iterations, args):
         self.ndisp, self.iterations, self.args = ndisp, iterations, args
-        self.V = self.Hz = self.cap = None
+        self.E = self.cap = None
 
     def start(self, shape):
-        if self.V is None:
-            self.V, self.Hz = (np.zeros(shape + (self.ndisp,), np.float32) for _ in range(2))
+        if self.E is None:
+            self.E = np.zeros((2,) + shape + (self.ndisp,), np.float32)
         else:  # peak: the fine edges (2 volumes) + the coarse edges and cap (1/4 + 1/4)
-            self.V, self.Hz = _refine(self.V, self.Hz, self.cap, *shape)
+            self.E = _refine(self.E, self.cap, *shape)
             self.cap = None
 
     def run(self, data, last):
@@ -428,11 +450,11 @@ class _EdgeLevels:
         for it in range(self.iterations):
             for parity in (0, 1):
                 keep = mode if (it == self.iterations - 1 and parity == 1) else 0
-                _sweep(data, self.V, self.Hz, parity, *self.args, keep, cap, best, cb)
+                _sweep(data, self.E, parity, *self.args, keep, cap, best, cb)
         if not last:
             self.cap = cap
             return None
-        _beliefs(data, self.V, self.Hz, 0 if self.iterations else -1, best, cb)
+        _beliefs(data, self.E, 0 if self.iterations else -1, best, cb)
         return best, cb[0], cb[1], cb[2]
 
 
