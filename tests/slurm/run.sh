@@ -88,5 +88,8 @@ PYCHECK
 # every match job was submitted with its mem_mb and runtime (slurm keeps them MinJobAge seconds)
 scontrol show job --oneliner > "$STATE/jobs.txt" || true
 n_match=$(grep -c "JobName=.*match_" "$STATE/jobs.txt" || true)
-echo "test-slurm: $(wc -l < "$STATE/jobs.txt") jobs known to slurmctld, $n_match match jobs"
+n_jobs=$(grep -c "JobId=" "$STATE/jobs.txt" || true)
+echo "test-slurm: $n_jobs jobs known to slurmctld, $n_match match jobs"
+# the small jobs (fetch, preprocess, scores, tables, figures) are local rules: never queued
+[ "$n_jobs" = "$n_match" ] || { echo "test-slurm: $((n_jobs - n_match)) small jobs were submitted"; exit 1; }
 grep "match_" "$STATE/jobs.txt" | head -2 | tr ' ' '\n' | grep -E "^(JobName|MinMemoryNode|MinMemoryCPU|TimeLimit|NumCPUs)=" || true

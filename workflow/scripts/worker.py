@@ -331,6 +331,7 @@ def serve(path: str, parent: int) -> int:
     the process ``parent`` is gone."""
     _preload()
     signal.signal(signal.SIGCHLD, signal.SIG_IGN)  # children are reaped by the kernel
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))  # through the finally: socket removed
     srv = _listen(path)
     me = os.getpid()
 
