@@ -5,12 +5,9 @@ that was truncated or edited later (whatever its mtime) is caught when it is sco
 """
 
 import json
-import os
 import resource
 
-# Respect the job's thread allocation (numba and OpenCV would use every core otherwise).
-os.environ["NUMBA_NUM_THREADS"] = str(snakemake.threads)
-
+# numba's threads: set by worker.py for the job; OpenCV's here (it would use every core).
 import cv2  # noqa: E402
 from job import run  # noqa: E402
 

@@ -269,8 +269,12 @@ def _child(conn: socket.socket, fds: list[int], request: dict) -> None:
     os.dup2(fds[1], 2)
     for fd in fds:
         os.close(fd)
+    # The client's environment, but numba's settings stay the worker's: numba re-reads them when
+    # it compiles, and refuses a NUMBA_NUM_THREADS other than the one its pool started with.
+    numba_env = {k: v for k, v in os.environ.items() if k.startswith("NUMBA_")}
     os.environ.clear()
-    os.environ.update(request["env"])
+    os.environ.update({k: v for k, v in request["env"].items() if not k.startswith("NUMBA_")})
+    os.environ.update(numba_env)
     os.chdir(request["cwd"])
     conn.sendall(f"pid {os.getpid()}\n".encode())
     rc = _execute(request["script"], _job(request))

@@ -174,7 +174,7 @@ def _send(tot, m_in, out, f, h, s, disc, quadratic, v, z):  # pragma: no cover -
         out[d] = (f[d] if f[d] < cap else cap) - hmin
 
 
-_LANES = 8  # pixels whose linear distance transforms run side by side (the DT is a serial chain)
+_LANES = 16  # pixels whose linear distance transforms run side by side (the DT is a serial chain)
 
 
 @numba.njit(cache=True, inline="always")
