@@ -67,3 +67,40 @@ def test_client_runs_a_job(tmp_path, with_worker):
             proc.wait(10)
             time.sleep(0.1)
             assert not (folder / "sock").exists()  # removed when the worker ends
+
+
+def test_a_job_that_compiles_in_the_forked_child(tmp_path):
+    """With an empty numba cache the forked job compiles kernels itself; numba re-reads its
+    settings then, which must still be the worker's (a job's own NUMBA_NUM_THREADS made numba
+    refuse to compile once the thread pool had started)."""
+    from stereomatch import datasets, io, preprocess
+
+    datasets.fetch("synthetic", "slanted", tmp_path / "scene", width=40, height=30, ndisp=8)
+    pair = tmp_path / "pair.npz"
+    io.write_preprocessed(pair, **preprocess.preprocess_folder(tmp_path / "scene"))
+    folder = Path(tempfile.mkdtemp(prefix="smw-"))
+    sock = folder / "sock"
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba-cache"), NUMBA_NUM_THREADS="2")
+    proc = subprocess.Popen([sys.executable, str(WORKER), "serve", str(sock), str(os.getpid())], env=env)
+    (folder / "pid").write_text(str(proc.pid))
+    try:
+        files = {"input": {"items": [], "names": {"pair": str(pair)}},
+                 "output": {"items": [], "names": {"disparity": str(tmp_path / "d.pfm"),
+                                                   "runtime": str(tmp_path / "d.json")}},
+                 "wildcards": {"dataset": "synthetic", "scene": "slanted", "cost": "sad"}}  # fmt: skip
+        client_env = dict(os.environ, NUMBA_NUM_THREADS="1", **{worker.ENV: str(sock), worker.OWNER: str(os.getpid())})
+        args = [
+            "run",
+            "match_pair",
+            "match_bm",
+            "1",
+            str(tmp_path / "m.log"),
+            json.dumps({"method": "bm", "options": {}}),
+        ]
+        p = subprocess.run([sys.executable, str(WORKER), *args, json.dumps(files)], env=client_env, capture_output=True,
+                           text=True, timeout=300)  # fmt: skip
+        assert p.returncode == 0, p.stderr + (tmp_path / "m.log").read_text()
+        assert io.read_pfm(tmp_path / "d.pfm").shape == (30, 40)
+    finally:
+        proc.terminate()
+        proc.wait(10)

@@ -64,10 +64,23 @@ def start_worker():
     )  # short: socket paths are <= 107 bytes
     path = os.path.join(folder, "sock")
     Path("logs").mkdir(exist_ok=True)
-    env = dict(os.environ, NUMBA_NUM_THREADS=str(os.cpu_count() or 1))
+    # workqueue: the numba threading layer that a child forked after it has run can use again
+    env = dict(
+        os.environ,
+        NUMBA_NUM_THREADS=str(os.cpu_count() or 1),
+        NUMBA_THREADING_LAYER="workqueue",
+    )
+    warm = [[m, c, job_options(m, c)] for m, c in combinations()]
     with open("logs/worker.log", "w") as log:
         proc = subprocess.Popen(
-            [sys.executable, str(WORKER), "serve", path, str(os.getpid())],
+            [
+                sys.executable,
+                str(WORKER),
+                "serve",
+                path,
+                str(os.getpid()),
+                json.dumps(warm),
+            ],
             stdin=subprocess.DEVNULL,
             stdout=log,
             stderr=log,

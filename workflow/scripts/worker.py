@@ -330,9 +330,25 @@ def _accept_loop(srv: socket.socket, path: str, parent: int, idle: list) -> None
             pass
 
 
-def serve(path: str, parent: int) -> int:
+def _warm_up(method: str, cost: str, options: dict):
+    """An idle task: load (or compile, the first time) one combination's kernels here, so that
+    every job forked later finds them loaded instead of loading them itself (~20-50 ms a job).
+    The worker runs numba's workqueue threading layer, the one that is safe to fork after use."""
+
+    def task():
+        from stereomatch import timing
+
+        try:
+            timing.warm_up(method, cost, **options)
+        except Exception as exc:  # a broken plugin must not take the worker down
+            print(f"worker: warm-up of {method}-{cost} failed: {exc}", file=sys.stderr)
+
+    return task
+
+
+def serve(path: str, parent: int, warm: list | None = None) -> int:
     """Serve jobs on the Unix socket ``path`` (and the plotting ones on ``path``.late) until
-    the process ``parent`` is gone."""
+    the process ``parent`` is gone; ``warm``: the (method, cost, options) the run will match."""
     _preload()
     signal.signal(signal.SIGCHLD, signal.SIG_IGN)  # children are reaped by the kernel
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))  # through the finally: socket removed
@@ -346,16 +362,18 @@ def serve(path: str, parent: int) -> int:
             _accept_loop(_listen(path + ".late"), path + ".late", me, [])
             os._exit(0)
 
-    _accept_loop(srv, path, parent, [fork_plotting_server])
+    _accept_loop(srv, path, parent, [*(_warm_up(*w) for w in warm or ()), fork_plotting_server])
     return 0
 
 
 def main(argv) -> int:
     if len(argv) == 7 and argv[0] == "run":
         return client(argv[1:])
-    if len(argv) == 3 and argv[0] == "serve":
-        return serve(argv[1], int(argv[2]))
-    usage = "worker.py run SCRIPT RULE THREADS LOG PARAMS_JSON FILES_JSON | worker.py serve SOCKET PARENT_PID"
+    if len(argv) in (3, 4) and argv[0] == "serve":
+        return serve(argv[1], int(argv[2]), json.loads(argv[3]) if len(argv) == 4 else None)
+    usage = (
+        "worker.py run SCRIPT RULE THREADS LOG PARAMS_JSON FILES_JSON | worker.py serve SOCKET PARENT_PID [WARM_JSON]"
+    )
     print(f"usage: {usage}", file=sys.stderr)
     return 2
 
