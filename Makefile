@@ -5,7 +5,7 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 CORES ?= 2
 
-.PHONY: setup run test lint bench bench-peers bench-pipeline test-slurm lock clean docs
+.PHONY: setup run test lint bench bench-peers bench-pipeline bench-bp test-slurm lock clean docs
 
 setup: $(VENV)/.installed
 
@@ -38,6 +38,10 @@ bench-peers: setup
 SCENES ?= ../shared/data/middlebury-q
 bench-pipeline: setup
 	$(BIN)/python benchmarks/bench_pipeline.py --scenes $(SCENES) --cores $(CORES)
+
+# BP's peak memory at 1.5 MP, its speed beside cv2.StereoSGBM, and its time from Q to 2x size.
+bench-bp: setup
+	$(BIN)/python benchmarks/bench_bp.py
 
 # A real single-node SLURM cluster (root; installs slurm-wlm and munge when missing), a tiny
 # config through profiles/slurm, then the daemons it started are stopped. Not part of `make test`.

@@ -1,7 +1,8 @@
 #!/usr/bin/env python
 """Pipeline efficiency: a real-scene config through ``snakemake --cores N``, from scratch.
 
-    python benchmarks/bench_pipeline.py [--scenes DIR] [--cores 2] [--workdir DIR] [-- SNAKEMAKE ARGS]
+    python benchmarks/bench_pipeline.py [--scenes DIR] [--cores 2] [--workdir DIR] [--no-worker]
+                                        [-- SNAKEMAKE ARGS]
 
 Runs the paper's 6 methods x 3 costs on every MiddEval3-layout folder in ``--scenes`` (default
 ../shared/data/middlebury-q, the developers' copy of five Q scenes) through the ``local``
@@ -52,6 +53,7 @@ def main(argv=None) -> int:
     ap.add_argument("--scenes", type=Path, default=SHARED)
     ap.add_argument("--cores", type=int, default=2)
     ap.add_argument("--workdir", type=Path, default=ROOT / "benchmarks_out" / "pipeline")
+    ap.add_argument("--no-worker", action="store_true", help="config worker: false (a fresh Python per job)")
     ap.add_argument("snakemake_args", nargs="*", help="extra arguments for snakemake (after --)")
     args = ap.parse_args(argv)
     names = sorted(p.name for p in args.scenes.iterdir() if (p / "im0.png").exists()) if args.scenes.is_dir() else []
@@ -67,6 +69,7 @@ def main(argv=None) -> int:
         "costs": ["sad", "mse", "ncc"],
         "download": {"base_urls": {"local": str(args.scenes.resolve())}},
         "figures": {"grid_scenes": [f"local/{names[0]}"]},
+        "worker": not args.no_worker,
     }
     (wd / "config.yaml").write_text(yaml.safe_dump(cfg))
     cmd = [

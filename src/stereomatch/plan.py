@@ -19,7 +19,7 @@ __all__ = ["estimate", "plan_text", "merge_configs"]
 __all__ += ["MATCH_JOB_S", "SCORE_JOB_S", "SCENE_JOB_S", "AGGREGATE_S", "PROCESS_COSTS"]
 
 #: Measured fixed cost per job (5 MiddEval3 Q scenes, 90 maps, --cores 2, jobs forked from the
-#: worker): match 0.10 s above the matcher's own time plus ~0.05 s of Snakemake's scheduling, a
+#: worker): match 0.08-0.10 s above the matcher's own time plus ~0.05 s of Snakemake's scheduling, a
 #: scoring job (a scene x method, its 3 maps) 0.2 s, fetch + preprocess of a scene 0.8 s, and the start
 #: (Snakemake, the worker's imports) with the aggregates (tables, figures) about 15 s of core time.
 MATCH_JOB_S = 0.15
