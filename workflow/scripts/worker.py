@@ -6,15 +6,22 @@ more than most quarter-size matches take. Here the rules are ``shell:`` rules th
 
     python worker.py run SCRIPT RULE THREADS LOG PARAMS_JSON FILES_JSON
 
-(this module's client: standard library only, about 30 ms). When the workflow's ``onstart``
+(this module's client: standard library only, about 20 ms to start). When the workflow's ``onstart``
 started a worker (``python worker.py serve SOCKET``, which imports all of that once), the client
 hands it the job over a Unix socket, together with its own stdout and stderr; the worker forks,
 and the child runs the script with a ``snakemake`` object like the one of ``script:`` rules
 (input, output, params, wildcards, log, threads, rule), then sends back the exit status. Every
 job is still its own process (a fork: nothing carries over from one job to the next, its memory
 is returned when it exits, a crash kills only it) and Snakemake still schedules, caches and
-reruns each job as before. Without a worker (``worker: false`` in the config, a cluster
-executor, or a worker that is gone) the client runs the script itself, in its own process.
+reruns each job as before. On a cluster the Snakemake process starts a worker for its local
+rules only: a cluster job inherits the environment but is never handed to it (the client must
+descend from that Snakemake process). Without a worker (``worker: false`` in the config, a
+cluster job, or a worker that is gone) the client runs the script itself, in its own process.
+
+While no job is waiting the worker loads the run's method x cost kernels (numba's workqueue
+threading layer, which a child forked after it has run can use again), then forks a second
+worker that imports the plotting stack for the tables and figures. With an empty numba cache
+that first load compiles, and jobs wait for it instead of each compiling the same kernels.
 
 SIGINT/SIGTERM to the client are passed to the child, which exits through Python's normal
 unwinding (so ``atomic_write`` removes its temporary files). The worker exits when the
