@@ -1,17 +1,15 @@
 # Jobs run their scripts through workflow/scripts/worker.py: forked from one warm worker process
-# (started here, for local runs) instead of a fresh Python per job; see that module's docstring.
+# (started here for the jobs this Snakemake process runs itself) instead of a fresh Python per
+# job; see that module's docstring.
 import atexit
-import os
 import importlib.util
 import json
+import os
 import shlex
 import shutil
 import subprocess
 import sys
 import tempfile
-import time
-
-from snakemake.settings.types import DeploymentMethod
 
 WORKER = Path(workflow.basedir) / "workflow" / "scripts" / "worker.py"
 _spec = importlib.util.spec_from_file_location("stereomatch_worker", WORKER)
