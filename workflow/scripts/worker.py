@@ -225,10 +225,10 @@ def _client(argv) -> int:
 # server
 # ----------------------------------------------------------------------------------------------
 def _preload() -> None:
-    """Import what the matching jobs use and initialise numba's compiler (no parallel region
-    runs here: its thread pool must start in each child, after the fork)."""
+    """Import what the fetch, preprocess, match and score jobs use, before the socket opens.
+    numba's compiler starts (~0.4 s) in the first warm-up, once the worker already serves."""
     import cv2
-    import numba
+    import numba  # noqa: F401
     import numpy  # noqa: F401
 
     # OpenCV's thread pool does not survive a fork (a child's cv2.setNumThreads then waits for
@@ -242,12 +242,6 @@ def _preload() -> None:
         stereomatch.registry.method_spec(name)
     for name in stereomatch.COSTS:
         stereomatch.registry.cost_spec(name)
-
-    @numba.njit
-    def _one(x):
-        return x + 1
-
-    _one(1)  # the CPU target's one-time initialisation (~0.4 s per process otherwise)
     sys.path.insert(0, SCRIPTS)
     import job  # noqa: F401
 
