@@ -16,7 +16,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 __all__ = ["estimate", "plan_text", "merge_configs"]
-__all__ += ["MATCH_JOB_S", "SCORE_JOB_S", "SCENE_JOB_S", "AGGREGATE_S", "PROCESS_COSTS"]
+__all__ += ["MATCH_JOB_S", "SCORE_JOB_S", "SCENE_JOB_S", "AGGREGATE_S", "WORKER_COSTS", "PROCESS_COSTS"]
 
 #: Measured fixed cost per job (5 MiddEval3 Q scenes, 90 maps, --cores 2, jobs forked from the
 #: worker): match 0.08-0.10 s above the matcher's own time plus ~0.05 s of Snakemake's scheduling, a
@@ -26,6 +26,7 @@ MATCH_JOB_S = 0.15
 SCORE_JOB_S = 0.2
 SCENE_JOB_S = 0.8
 AGGREGATE_S = 15.0
+WORKER_COSTS = dict(match=MATCH_JOB_S, score=SCORE_JOB_S, scene=SCENE_JOB_S, aggregate=AGGREGATE_S)
 #: The same with a fresh Python per job (interpreter, imports, numba's start-up: ~0.9 s each).
 PROCESS_COSTS = dict(match=0.87, score=0.7, scene=1.5, aggregate=25.0)
 
@@ -86,11 +87,7 @@ def estimate(cfg: Mapping, cores: int = 2) -> dict:
                     per[m]["matcher_s"] += spec.estimate_seconds(h, w, nd)
     jobs = sum(v["jobs"] for v in per.values())
     matcher = sum(v["matcher_s"] for v in per.values())
-    cost = (
-        dict(match=MATCH_JOB_S, score=SCORE_JOB_S, scene=SCENE_JOB_S, aggregate=AGGREGATE_S)
-        if cfg.get("worker", True)
-        else PROCESS_COSTS
-    )
+    cost = WORKER_COSTS if cfg.get("worker", True) else PROCESS_COSTS
     scoring = len(scenes) * sum(1 for v in per.values() if v["jobs"])
     core = matcher + jobs * cost["match"] + scoring * cost["score"] + len(scenes) * cost["scene"] + cost["aggregate"]
     return dict(per_method=per, jobs=jobs, matcher_s=matcher, core_s=core, wall_s=core / max(1, cores),

@@ -178,24 +178,11 @@ _LANES = 16  # pixels whose linear distance transforms run side by side (the DT 
 
 
 @numba.njit(cache=True, inline="always")
-def _edge(V, Hz, zero, y, x, direction):  # pragma: no cover - compiled
-    """The message on the edge from (y, x) towards ``direction`` (0 up, 1 down, 2 left, 3 right);
-    ``zero`` past the border (nothing is ever sent from outside the image)."""
-    H, W = V.shape[0], V.shape[1]
-    if direction == 0:
-        return V[y - 1, x] if y > 0 else zero
-    if direction == 1:
-        return V[y, x] if y < H - 1 else zero
-    if direction == 2:
-        return Hz[y, x - 1] if x > 0 else zero
-    return Hz[y, x] if x < W - 1 else zero
-
-
-@numba.njit(cache=True, inline="always")
 def _slot(H, W, y, x, direction):  # pragma: no cover - compiled
-    """(volume, row, column) in ``E`` of the edge from (y, x) towards ``direction``; volume -1
-    past the border. Scalar indices, not views: a view per pixel would update the array's
-    reference count, an atomic that the threads contend for."""
+    """(volume, row, column) in ``E`` of the edge from (y, x) towards ``direction`` (0 up,
+    1 down, 2 left, 3 right); volume -1 past the border (nothing is sent from outside). Scalar
+    indices for the hot loops: a view per pixel would update the array's reference count, an
+    atomic that the threads contend for."""
     y, x = np.int64(y), np.int64(x)
     if direction == 0:
         return (np.int64(0), y - 1, x) if y > 0 else (np.int64(-1), y, x)
@@ -204,6 +191,13 @@ def _slot(H, W, y, x, direction):  # pragma: no cover - compiled
     if direction == 2:
         return (np.int64(1), y, x - 1) if x > 0 else (np.int64(-1), y, x)
     return (np.int64(1), y, x) if x < W - 1 else (np.int64(-1), y, x)
+
+
+@numba.njit(cache=True, inline="always")
+def _edge(E, zero, y, x, direction):  # pragma: no cover - compiled
+    """The message on that edge as an (L,) view (``zero`` past the border), off the hot loops."""
+    a, yy, xx = _slot(E.shape[1], E.shape[2], y, x, direction)
+    return E[a, yy, xx] if a >= 0 else zero
 
 
 @numba.njit(cache=True, inline="always")
@@ -231,8 +225,7 @@ def _sweep(data, E, parity, s, disc, quadratic, mode, cap, best, cb):  # pragma:
     ``mode`` 1 also copies each sender's four incoming messages into ``cap[direction, y, x // 2]``
     (for the next finer level), ``mode`` 2 its beliefs into ``best`` and ``cb``.
     """
-    V, Hz = E[0], E[1]
-    H, W, D = V.shape
+    H, W, D = E.shape[1:]
     s32, disc32 = np.float32(s), np.float32(disc)
     zero = np.zeros(D, np.float32)
     K = _LANES
@@ -246,8 +239,8 @@ def _sweep(data, E, parity, s, disc, quadratic, mode, cap, best, cb):  # pragma:
             v = np.empty(D, np.int64)
             z = np.empty(D + 1, np.float64)
             for x in range(x0, W, 2):
-                b, c = _edge(V, Hz, zero, y, x, 0), _edge(V, Hz, zero, y, x, 1)
-                e, g = _edge(V, Hz, zero, y, x, 2), _edge(V, Hz, zero, y, x, 3)
+                b, c = _edge(E, zero, y, x, 0), _edge(E, zero, y, x, 1)
+                e, g = _edge(E, zero, y, x, 2), _edge(E, zero, y, x, 3)
                 for d in range(D):
                     tot1[d] = data[d, y, x] + b[d] + c[d] + e[d] + g[d]
                 if mode == 1:
@@ -323,16 +316,15 @@ def _sweep(data, E, parity, s, disc, quadratic, mode, cap, best, cb):  # pragma:
 @numba.njit(cache=True, parallel=True, nogil=True)
 def _beliefs(data, E, parity, best, cb):  # pragma: no cover - compiled
     """Beliefs of the pixels of colour ``parity`` (-1: every pixel) from the edge messages."""
-    V, Hz = E[0], E[1]
-    H, W, D = V.shape
+    H, W, D = E.shape[1:]
     zero = np.zeros(D, np.float32)
     for y in numba.prange(H):
         tot = np.empty(D, np.float32)
         for x in range(W):
             if parity >= 0 and (y + x) % 2 != parity:
                 continue
-            mu, md = _edge(V, Hz, zero, y, x, 0), _edge(V, Hz, zero, y, x, 1)
-            ml, mr = _edge(V, Hz, zero, y, x, 2), _edge(V, Hz, zero, y, x, 3)
+            mu, md = _edge(E, zero, y, x, 0), _edge(E, zero, y, x, 1)
+            ml, mr = _edge(E, zero, y, x, 2), _edge(E, zero, y, x, 3)
             for d in range(D):
                 tot[d] = (((data[d, y, x] + mu[d]) + md[d]) + ml[d]) + mr[d]
             _belief(tot, best, cb, y, x)
@@ -344,8 +336,7 @@ def _refine(Ec, cap, h, w):  # pragma: no cover - compiled
     parent's incoming messages (from the coarse edges if the parent is of colour 0, else as
     ``cap`` kept them in the coarse level's last half-sweep); colour 1's are overwritten before
     they are read."""
-    Vc, Hc = Ec[0], Ec[1]
-    D = Vc.shape[2]
+    D = Ec.shape[3]
     E = np.empty((2, h, w, D), np.float32)
     V, Hz = E[0], E[1]
     zero = np.zeros(D, np.float32)
@@ -363,7 +354,7 @@ def _refine(Ec, cap, h, w):  # pragma: no cover - compiled
                     py, px, direction = (y + 1) // 2, x // 2, 0
                 else:  # (y, x + 1): from the left
                     py, px, direction = y // 2, (x + 1) // 2, 2
-                src = _edge(Vc, Hc, zero, py, px, direction) if (py + px) % 2 == 0 else cap[direction, py, px // 2]
+                src = _edge(Ec, zero, py, px, direction) if (py + px) % 2 == 0 else cap[direction, py, px // 2]
                 for d in range(D):
                     dst[d] = src[d]
     return E
