@@ -65,9 +65,13 @@ costs: [sad]
 YAML
 mkdir -p "$STATE/work/config"
 cp config/config.yaml "$STATE/work/config/"
+# no accounting database here: the profile must pick squeue by itself (no flag below)
+status=$("$PY" -c "import sys, yte; print(yte.process_yaml(open(sys.argv[1]), require_use_yte=True).get('slurm-status-command'))" profiles/slurm/config.yaml)
+echo "test-slurm: the profile chose status command: $status"
+[ "$status" = squeue ] || { echo "test-slurm: expected squeue without accounting, got $status"; exit 1; }
 start=$(date +%s)
 (cd "$STATE/work" && PATH="$ROOT/.venv/bin:$PATH" "$ROOT/.venv/bin/snakemake" -s "$ROOT/Snakefile" \
-  --profile "$ROOT/profiles/slurm" --configfile tiny.yaml --slurm-status-command squeue \
+  --profile "$ROOT/profiles/slurm" --configfile tiny.yaml \
   --slurm-init-seconds-before-status-checks 5)
 echo "test-slurm: the run took $(( $(date +%s) - start )) s"
 # the tables: 2 scenes x 2 maps
