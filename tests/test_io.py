@@ -185,3 +185,16 @@ def test_preprocessed_round_trip(tmp_path, rng):
     (tmp_path / "bad.npz").write_bytes(b"junk")
     with pytest.raises(ValueError, match="bad.npz"):
         io.read_preprocessed(tmp_path / "bad.npz")
+
+
+def test_preprocessed_gray_levels_stored_as_uint8_and_read_back_exactly(tmp_path, rng):
+    levels = rng.integers(0, 256, (5, 6)).astype(np.float64)
+    arrays = dict(left=levels, right=levels + 0.5, gt=np.ones((5, 6), np.float32),
+                  nonocc=np.ones((5, 6), bool), ndisp=np.int64(4), scale=np.float64(1.0))  # fmt: skip
+    io.write_preprocessed(tmp_path / "s.npz", **arrays)
+    with np.load(tmp_path / "s.npz") as raw:
+        assert raw["left"].dtype == np.uint8  # exact gray levels: 1 byte each
+        assert raw["right"].dtype == np.float64  # not integers: kept as they are
+    back = io.read_preprocessed(tmp_path / "s.npz")
+    assert back["left"].dtype == back["right"].dtype == np.float64
+    assert back["left"].tobytes() == levels.tobytes() and back["right"].tobytes() == (levels + 0.5).tobytes()
