@@ -13,6 +13,7 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[1]
 WORKER = REPO / "workflow" / "scripts" / "worker.py"
+CLIENT = WORKER.with_name("job_client.py")  # what the rules' shell commands start
 spec = importlib.util.spec_from_file_location("stereomatch_worker_test", WORKER)
 worker = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(worker)
@@ -39,8 +40,17 @@ def test_only_descendants_of_the_owner_use_the_worker():
     assert not worker._local_job("999999999")
 
 
+def _command(entry, args):
+    """``worker.py run ...`` or the rules' ``python -S job_client.py ...`` (no site-packages:
+    without a worker it re-executes itself as ``worker.py here ...``)."""
+    return (
+        [sys.executable, str(WORKER), *args] if entry == "worker.py" else [sys.executable, "-S", str(CLIENT), *args[1:]]
+    )
+
+
+@pytest.mark.parametrize("entry", ["job_client.py", "worker.py"])
 @pytest.mark.parametrize("with_worker", [True, False], ids=["worker", "own-process"])
-def test_client_runs_a_job(tmp_path, with_worker):
+def test_client_runs_a_job(tmp_path, with_worker, entry):
     env = dict(os.environ)
     proc = None
     folder = Path(tempfile.mkdtemp(prefix="smw-"))  # short: socket paths are <= 107 bytes
@@ -51,7 +61,7 @@ def test_client_runs_a_job(tmp_path, with_worker):
         env.update({worker.ENV: str(sock), worker.OWNER: str(os.getpid())})
     try:
         dest = tmp_path / "scene"
-        p = subprocess.run([sys.executable, str(WORKER), *_fetch_job(dest)], env=env, capture_output=True, text=True)
+        p = subprocess.run(_command(entry, _fetch_job(dest)), env=env, capture_output=True, text=True)
         assert p.returncode == 0, p.stderr
         assert (dest / "im0.png").exists() and (dest / "disp0.pfm").exists()
         if with_worker:
@@ -59,7 +69,7 @@ def test_client_runs_a_job(tmp_path, with_worker):
             # a failing job: one line on the client's stderr, exit 1, through the worker too
             bad = _fetch_job(tmp_path / "scene")  # the folder exists now and is complete: fine
             bad[5] = json.dumps({"fetch": {"dataset": "synthetic", "scene": "nope", "kwargs": {}}})
-            p = subprocess.run([sys.executable, str(WORKER), *bad], env=env, capture_output=True, text=True)
+            p = subprocess.run(_command(entry, bad), env=env, capture_output=True, text=True)
             assert p.returncode == 1 and p.stderr.strip().startswith("fetch_scene synthetic/slanted:"), p.stderr
     finally:
         if proc is not None:

@@ -12,6 +12,7 @@ import sys
 import tempfile
 
 WORKER = Path(workflow.basedir) / "workflow" / "scripts" / "worker.py"
+CLIENT = WORKER.with_name("job_client.py")  # what a job's shell command starts (~8 ms)
 _spec = importlib.util.spec_from_file_location("stereomatch_worker", WORKER)
 _worker = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(_worker)
@@ -46,7 +47,7 @@ def worker_shell(script, named=False):
     command is formatted when the job runs, after the loop variable has moved on)."""
     rule_name = "{params.name}" if named else script
     return (
-        f"{shlex.quote(PYTHON)} {shlex.quote(str(WORKER))} run {script} {rule_name} "
+        f"{shlex.quote(PYTHON)} -S {shlex.quote(str(CLIENT))} {script} {rule_name} "
         "{threads} {log:q} {params.values:q} {params.files:q}"
     )
 

@@ -4,9 +4,10 @@ A job of a ``script:`` rule starts a fresh Python that imports Snakemake, numpy,
 and stereomatch and initialises numba's compiler before it does any work: about 0.9 s per job,
 more than most quarter-size matches take. Here the rules are ``shell:`` rules that call
 
-    python worker.py run SCRIPT RULE THREADS LOG PARAMS_JSON FILES_JSON
+    python -S job_client.py SCRIPT RULE THREADS LOG PARAMS_JSON FILES_JSON
 
-(this module's client: standard library only, about 20 ms to start). When the workflow's ``onstart``
+(the client: built-in modules only, about 8 ms to start; ``worker.py run ...`` is the same
+client with this module's imports). When the workflow's ``onstart``
 started a worker (``python worker.py serve SOCKET``, which imports all of that once), the client
 hands it the job over a Unix socket, together with its own stdout and stderr; the worker forks,
 and the child runs the script with a ``snakemake`` object like the one of ``script:`` rules
@@ -31,16 +32,18 @@ Snakemake process that started it is gone.
 from __future__ import annotations
 
 import json
+import marshal
 import os
 import signal
 import socket
 import sys
 import time
 
-ENV = "STEREOMATCH_WORKER"
-OWNER = "STEREOMATCH_WORKER_OWNER"  # the Snakemake process whose local jobs may use the worker
-TRACE = "STEREOMATCH_JOB_TRACE"
-SCRIPTS = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import job_client  # noqa: E402
+from job_client import ENV, OWNER, SCRIPTS  # noqa: E402,F401
+
+_local_job = job_client.local_job
 
 
 class Named(list):
@@ -79,6 +82,11 @@ def job_files(wildcards, input, output) -> str:
         return {"items": list(nl), "names": {k: v for k, v in nl.items()}}
 
     return json.dumps({"input": named(input), "output": named(output), "wildcards": dict(wildcards.items())})
+
+
+def _parsed(request: dict) -> dict:
+    """``request`` with its params and files JSON parsed."""
+    return dict(request, params=json.loads(request["params"]), files=json.loads(request["files"]))
 
 
 def _job(request: dict) -> Job:
@@ -120,135 +128,57 @@ def _execute(script: str, job: Job) -> int:
 # ----------------------------------------------------------------------------------------------
 # client
 # ----------------------------------------------------------------------------------------------
-def _readline(fh) -> str:
-    line = fh.readline()
-    return line.decode().strip() if line else ""
-
-
-def _ready(path: str, timeout: float = 120.0) -> bool:
-    """Wait for a worker's socket while the worker that will open it is alive."""
-    pidfile = os.path.join(os.path.dirname(path), "pid")  # the first worker's
-    deadline = time.monotonic() + timeout
-    while not os.path.exists(path):
-        try:
-            with open(pidfile) as fh:
-                os.kill(int(fh.read()), 0)
-        except (OSError, ValueError):
-            return False
-        if time.monotonic() > deadline:
-            return False
-        time.sleep(0.01)
-    return True
-
-
-def _local_job(owner: str) -> bool:
-    """Whether this client descends from the Snakemake process ``owner`` (a job of its local
-    executor): a cluster job inherits the environment, even on the same host, but must run
-    where the cluster put it, not in the worker."""
-    pid = os.getppid()
-    for _ in range(8):
-        if str(pid) == owner:
-            return True
-        try:
-            with open(f"/proc/{pid}/stat") as fh:
-                pid = int(fh.read().rsplit(")", 1)[1].split()[1])
-        except (OSError, ValueError, IndexError):
-            return not os.path.isdir("/proc")  # no /proc to ask (not Linux): trust the environment
-        if pid <= 1:
-            return False
-    return False
-
-
-def _run_via_worker(path: str, request: dict):
-    """Exit status of the job run by the worker at ``path``; None if no worker answers there."""
-    if not _ready(path):
-        return None
-    sock = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
-    try:
-        sock.connect(path)
-    except OSError:
-        sock.close()
-        return None
-    with sock:
-        socket.send_fds(sock, [b"J"], [1, 2])
-        sock.sendall(json.dumps(request).encode() + b"\n")
-        fh = sock.makefile("rb")
-        first = _readline(fh)
-        if not first.startswith("pid "):
-            return None
-        child = int(first.split()[1])
-
-        def forward(signum, _frame):
-            try:
-                os.kill(child, signal.SIGTERM)
-            except ProcessLookupError:
-                pass
-
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(sig, forward)
-        last = _readline(fh)
-        if last.startswith("rc "):
-            return int(last.split()[1])
-        print(
-            f"{request['rule']}: the worker's process for this job ended without a result "
-            f"(killed, e.g. out of memory?); see {request['log'] or 'the log'}",
-            file=sys.stderr,
-        )
-        return 1
-
-
 def client(argv) -> int:
+    """``worker.py run ...``: the job through the worker, else in this process."""
     t0 = time.time()
-    rc = _client(argv)
-    trace = os.environ.get(TRACE)
-    if trace:  # one line per job (rule, start, end; epoch seconds), for benchmarks/bench_pipeline.py
-        fd = os.open(trace, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
-        os.write(fd, f"{argv[1]}\t{t0:.6f}\t{time.time():.6f}\n".encode())
-        os.close(fd)
+    rc = job_client.try_worker(argv)
+    if rc is None:
+        rc = _execute(argv[0], _job(_parsed(job_client.request_of(argv))))
+    job_client.trace(argv[1], t0)
     return rc
 
 
-def _client(argv) -> int:
-    script, rule, threads, log, params, files = argv
-    request = dict(script=script, rule=rule, threads=int(threads), log=log)
-    request.update(params=json.loads(params), files=json.loads(files))
-    request.update(cwd=os.getcwd(), env=dict(os.environ))
-    path = os.environ.get(ENV)
-    if path and _local_job(os.environ.get(OWNER, "")):
-        rc = _run_via_worker(path if script in LIGHT else path + ".late", request)
-        if rc is not None:
-            return rc
-    return _execute(script, _job(request))
+def here(argv) -> int:
+    """``worker.py here ...``: the job in this process (job_client.py found no worker)."""
+    t0 = time.time()
+    rc = _execute(argv[0], _job(_parsed(job_client.request_of(argv))))
+    job_client.trace(argv[1], t0)
+    return rc
 
 
 # ----------------------------------------------------------------------------------------------
 # server
 # ----------------------------------------------------------------------------------------------
 def _preload() -> None:
-    """Import what the fetch, preprocess, match and score jobs use, before the socket opens.
-    numba's compiler starts (~0.4 s) in the first warm-up, once the worker already serves."""
+    """Import what the fetch and preprocess jobs use (~0.13 s), before the socket opens; the
+    matchers' imports follow in the first idle task (:func:`_preload_matchers`), so that the
+    first jobs, which only fetch and preprocess, need not wait for them."""
     import cv2
-    import numba  # noqa: F401
     import numpy  # noqa: F401
 
     # OpenCV's thread pool does not survive a fork (a child's cv2.setNumThreads then waits for
     # threads it does not have): the worker runs OpenCV single-threaded, a job sets its own.
     cv2.setNumThreads(1)
 
-    import stereomatch
-    from stereomatch import datasets, io, metrics, preprocess, timing  # noqa: F401
+    from stereomatch import datasets, io, preprocess  # noqa: F401
 
-    for name in stereomatch.METHODS:  # every registered method's module (plugins included)
-        stereomatch.registry.method_spec(name)
-    for name in stereomatch.COSTS:
-        stereomatch.registry.cost_spec(name)
-    sys.path.insert(0, SCRIPTS)
+    if SCRIPTS not in sys.path:
+        sys.path.insert(0, SCRIPTS)
     import job  # noqa: F401
 
 
-#: Scripts that run in the first worker; the others (tables and figures: pandas, matplotlib,
-#: seaborn, ~1 s of imports) run in a second one, forked from the first once it serves.
-LIGHT = frozenset({"fetch_scene", "preprocess_scene", "match_pair", "score_disparity", "export_middeval3"})
+def _preload_matchers() -> None:
+    """An idle task: import numba and every registered method's and cost's module (plugins
+    included; ~0.17 s). numba's compiler starts (~0.4 s) in the first warm-up."""
+    import numba  # noqa: F401
+
+    import stereomatch
+    from stereomatch import metrics, timing  # noqa: F401
+
+    for name in stereomatch.METHODS:
+        stereomatch.registry.method_spec(name)
+    for name in stereomatch.COSTS:
+        stereomatch.registry.cost_spec(name)
 
 
 def _preload_plotting() -> None:
@@ -297,6 +227,30 @@ def _listen(path: str) -> socket.socket:
     return srv
 
 
+def _receive(conn: socket.socket) -> tuple[dict, list[int]]:
+    """A job request from job_client.py: its fields, and the client's stdout and stderr."""
+    head, fds, _, _ = socket.recv_fds(conn, 9, 2)
+    if len(head) < 9:  # the rest of the header came apart from the descriptors
+        head += _recv_exactly(conn, 9 - len(head))
+    if head[:1] != job_client.MAGIC or len(fds) != 2:
+        for fd in fds:
+            os.close(fd)
+        raise ValueError("not a job request")
+    request = marshal.loads(_recv_exactly(conn, int.from_bytes(head[1:], "little")))
+    return _parsed(request), fds
+
+
+def _recv_exactly(conn: socket.socket, n: int) -> bytes:
+    chunks = []
+    while n:
+        chunk = conn.recv(min(n, 1 << 20))
+        if not chunk:
+            raise EOFError("request cut short")
+        chunks.append(chunk)
+        n -= len(chunk)
+    return b"".join(chunks)
+
+
 def _accept_loop(srv: socket.socket, path: str, parent: int, idle: list) -> None:
     """Fork a child per job until ``parent`` is gone; run the ``idle`` tasks (short, one at a
     time) while no job is waiting."""
@@ -311,10 +265,8 @@ def _accept_loop(srv: socket.socket, path: str, parent: int, idle: list) -> None
                 continue
             conn.settimeout(None)
             try:
-                _, fds, _, _ = socket.recv_fds(conn, 1, 2)
-                with conn.makefile("rb") as fh:
-                    request = json.loads(fh.readline())
-            except (OSError, ValueError):
+                request, fds = _receive(conn)
+            except (OSError, ValueError, EOFError, TypeError):
                 conn.close()
                 continue
             if os.fork() == 0:
@@ -363,17 +315,19 @@ def serve(path: str, parent: int, warm: list | None = None) -> int:
             _accept_loop(_listen(path + ".late"), path + ".late", me, [])
             os._exit(0)
 
-    _accept_loop(srv, path, parent, [*(_warm_up(*w) for w in warm or ()), fork_plotting_server])
+    idle = [_preload_matchers, *(_warm_up(*w) for w in warm or ()), fork_plotting_server]
+    _accept_loop(srv, path, parent, idle)
     return 0
 
 
 def main(argv) -> int:
-    if len(argv) == 7 and argv[0] == "run":
-        return client(argv[1:])
+    if len(argv) == 7 and argv[0] in ("run", "here"):
+        return (client if argv[0] == "run" else here)(argv[1:])
     if len(argv) in (3, 4) and argv[0] == "serve":
         return serve(argv[1], int(argv[2]), json.loads(argv[3]) if len(argv) == 4 else None)
     usage = (
-        "worker.py run SCRIPT RULE THREADS LOG PARAMS_JSON FILES_JSON | worker.py serve SOCKET PARENT_PID [WARM_JSON]"
+        "worker.py run|here SCRIPT RULE THREADS LOG PARAMS_JSON FILES_JSON"
+        " | worker.py serve SOCKET PARENT_PID [WARM_JSON]"
     )
     print(f"usage: {usage}", file=sys.stderr)
     return 2
