@@ -428,7 +428,8 @@ def test_slurm_profile_dry_run(tmp_path_factory):
     shutil.copytree(REPO / "profiles", wd / "profiles")
     p = run_smk(wd, "-n", "--profile", "profiles/slurm", "bm", config=TINY)
     out = p.stdout + p.stderr
-    assert "Using profile profiles/slurm" in out
+    # the slurm profile, and the workflow's own profiles/default (found beside the Snakefile)
+    assert re.search(r"Using profiles? profiles/slurm and workflow specific profile \S*profiles/default", out), out
     assert re.search(r"rule match_bm:(.|\n)*?mem_mb=\d+(.|\n)*?runtime=\d+", out)
     assert job_counts(out)["match_bm"] == 9
 

@@ -1,6 +1,0 @@
-# Local runs (picked up automatically by Snakemake 9 from workflow/profiles/default).
-cores: 2
-printshellcmds: true
-rerun-incomplete: true
-keep-going: false
-latency-wait: 5
