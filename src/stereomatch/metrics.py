@@ -53,10 +53,15 @@ def correlation(disp: np.ndarray, gt: np.ndarray, mask: np.ndarray | None = None
     sel = np.isfinite(gt) & np.isfinite(disp)
     if mask is not None:
         sel &= np.asarray(mask, dtype=bool)
-    if sel.sum() < 2:
+    return _pearson(disp[sel], gt[sel])
+
+
+def _pearson(x: np.ndarray, y: np.ndarray) -> float:
+    """Pearson correlation of two equal-length 1-D float64 arrays (NaN if undefined)."""
+    if x.size < 2:
         return float("nan")
-    a = disp[sel] - disp[sel].mean()
-    b = gt[sel] - gt[sel].mean()
+    a = x - x.mean()
+    b = y - y.mean()
     denom = np.sqrt((a * a).sum() * (b * b).sum())
     return float((a * b).sum() / denom) if denom > 0 else float("nan")
 
@@ -80,10 +85,11 @@ def _region_metrics(disp: np.ndarray, gt: np.ndarray, region: np.ndarray) -> dic
     out["rms"] = float(np.sqrt((ev * ev).mean())) if ev.size else float("nan")
     # Inverted-CDF quantile (the smallest error e with P(err <= e) >= q): no interpolation, so an
     # infinite error never blends with a finite one.
-    for q in QUANTILES:
-        out[f"A{q}"] = float(np.percentile(err, q, method="inverted_cdf"))
+    # (all quantiles in one call: one partition of the errors instead of one per quantile)
+    for q, value in zip(QUANTILES, np.percentile(err, QUANTILES, method="inverted_cdf")):
+        out[f"A{q}"] = float(value)
     out["density"] = float(100.0 * valid.mean())
-    out["corr"] = correlation(disp, gt, region)
+    out["corr"] = _pearson(d[valid], g[valid])  # = correlation(disp, gt, region), without re-masking
     return out
 
 
