@@ -1,8 +1,8 @@
 #!/usr/bin/env python
 """Pipeline efficiency: a real-scene config through ``snakemake --cores N``, from scratch.
 
-    python benchmarks/bench_pipeline.py [--scenes DIR] [--cores 2] [--workdir DIR] [--no-worker]
-                                        [-- SNAKEMAKE ARGS]
+    python benchmarks/bench_pipeline.py [--scenes DIR] [--cores 2] [--copies K] [--workdir DIR]
+                                        [--no-worker] [-- SNAKEMAKE ARGS]
 
 Runs the paper's 6 methods x 3 costs on every MiddEval3-layout folder in ``--scenes`` (default
 ../shared/data/middlebury-q, the developers' copy of five Q scenes) through the ``local``
@@ -13,6 +13,10 @@ dataset, in a fresh working directory (default benchmarks_out/pipeline), and pri
 * efficiency = Σ matcher / (wall x cores), the share of the machine spent matching;
 * per-job fixed cost: the median over match jobs of (job wall from Snakemake's benchmark file
   minus its matcher seconds), and the jobs per rule with their summed wall.
+
+``--copies K`` runs every scene K times under K names (Adirondack-1, ...; links to the same
+folder): the work of a K-times larger set of real scenes of these sizes (15 Q scenes, 270 maps,
+with the five here and K = 3), where the run's fixed costs (start, figures, tables) weigh less.
 
 ``make bench-pipeline`` runs it with the defaults.
 """
@@ -54,6 +58,7 @@ def main(argv=None) -> int:
     ap.add_argument("--cores", type=int, default=2)
     ap.add_argument("--workdir", type=Path, default=ROOT / "benchmarks_out" / "pipeline")
     ap.add_argument("--no-worker", action="store_true", help="config worker: false (a fresh Python per job)")
+    ap.add_argument("--copies", type=int, default=1, help="each scene K times, under K names")
     ap.add_argument("snakemake_args", nargs="*", help="extra arguments for snakemake (after --)")
     args = ap.parse_args(argv)
     names = sorted(p.name for p in args.scenes.iterdir() if (p / "im0.png").exists()) if args.scenes.is_dir() else []
@@ -63,11 +68,18 @@ def main(argv=None) -> int:
     wd = args.workdir.resolve()
     shutil.rmtree(wd, ignore_errors=True)
     wd.mkdir(parents=True)
+    scenes = args.scenes.resolve()
+    if args.copies > 1:
+        scenes = wd / "scenes"
+        scenes.mkdir()
+        names = [f"{n}-{k}" for k in range(1, args.copies + 1) for n in names]
+        for name in names:
+            (scenes / name).symlink_to(args.scenes.resolve() / name.rsplit("-", 1)[0], target_is_directory=True)
     cfg = {
         "scenes": [{"dataset": "local", "scene": n} for n in names],
         "methods": ["bm", "bmdp", "bp", "gf", "hog", "dwac"],
         "costs": ["sad", "mse", "ncc"],
-        "download": {"base_urls": {"local": str(args.scenes.resolve())}},
+        "download": {"base_urls": {"local": str(scenes)}},
         "figures": {"grid_scenes": [f"local/{names[0]}"]},
         "worker": not args.no_worker,
     }
