@@ -18,14 +18,16 @@ from collections.abc import Mapping
 __all__ = ["estimate", "plan_text", "merge_configs"]
 __all__ += ["MATCH_JOB_S", "SCORE_JOB_S", "SCENE_JOB_S", "AGGREGATE_S", "WORKER_COSTS", "PROCESS_COSTS"]
 
-#: Measured fixed cost per job (5 MiddEval3 Q scenes, 90 maps, --cores 2, jobs forked from the
-#: worker): match 0.08-0.10 s above the matcher's own time plus ~0.05 s of Snakemake's scheduling, a
-#: scoring job (a scene x method, its 3 maps) 0.2 s, fetch + preprocess of a scene 0.8 s, and the start
-#: (Snakemake, the worker's imports) with the aggregates (tables, figures) about 15 s of core time.
-MATCH_JOB_S = 0.15
-SCORE_JOB_S = 0.2
-SCENE_JOB_S = 0.8
-AGGREGATE_S = 15.0
+#: Measured fixed cost per job, jobs forked from the worker, --cores 2 (MiddEval3 Q scenes: the
+#: overhead in core-s, wall x cores - matcher seconds, was 23 for 5 scenes and 56 for 15, i.e.
+#: 3.3 per scene + 7): a match job 0.05 s above the matcher's own time plus ~0.04 s of
+#: Snakemake's between jobs, a scoring job (a scene x method, its 3 maps) 0.19 s, fetch +
+#: preprocess of a scene 0.5 s, and the start (Snakemake, the worker) with the aggregates
+#: (tables, figures) 7 s of core time.
+MATCH_JOB_S = 0.09
+SCORE_JOB_S = 0.19
+SCENE_JOB_S = 0.5
+AGGREGATE_S = 7.0
 WORKER_COSTS = dict(match=MATCH_JOB_S, score=SCORE_JOB_S, scene=SCENE_JOB_S, aggregate=AGGREGATE_S)
 #: The same with a fresh Python per job (interpreter, imports, numba's start-up: ~0.9 s each).
 PROCESS_COSTS = dict(match=0.87, score=0.7, scene=1.5, aggregate=25.0)
