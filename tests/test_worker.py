@@ -3,6 +3,7 @@
 import importlib.util
 import json
 import os
+import socket
 import subprocess
 import sys
 import tempfile
@@ -60,6 +61,11 @@ def test_client_runs_a_job(tmp_path, with_worker, entry):
         (folder / "pid").write_text(str(proc.pid))
         env.update({worker.ENV: str(sock), worker.OWNER: str(os.getpid())})
     try:
+        if with_worker:  # a connection that is not a job request is dropped; the worker serves on
+            assert worker.job_client._ready(str(sock))
+            with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as junk:
+                junk.connect(str(sock))
+                junk.sendall(b"not a request\n")
         dest = tmp_path / "scene"
         p = subprocess.run(_command(entry, _fetch_job(dest)), env=env, capture_output=True, text=True)
         assert p.returncode == 0, p.stderr

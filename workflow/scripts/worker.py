@@ -230,14 +230,17 @@ def _listen(path: str) -> socket.socket:
 def _receive(conn: socket.socket) -> tuple[dict, list[int]]:
     """A job request from job_client.py: its fields, and the client's stdout and stderr."""
     head, fds, _, _ = socket.recv_fds(conn, 9, 2)
-    if len(head) < 9:  # the rest of the header came apart from the descriptors
-        head += _recv_exactly(conn, 9 - len(head))
-    if head[:1] != job_client.MAGIC or len(fds) != 2:
-        for fd in fds:
+    try:
+        if len(head) < 9:  # the rest of the header came apart from the descriptors
+            head += _recv_exactly(conn, 9 - len(head))
+        if head[:1] != job_client.MAGIC or len(fds) != 2:
+            raise ValueError("not a job request")
+        request = marshal.loads(_recv_exactly(conn, int.from_bytes(head[1:], "little")))
+        return _parsed(request), fds
+    except BaseException:
+        for fd in fds:  # not handed on: the worker must not keep them open
             os.close(fd)
-        raise ValueError("not a job request")
-    request = marshal.loads(_recv_exactly(conn, int.from_bytes(head[1:], "little")))
-    return _parsed(request), fds
+        raise
 
 
 def _recv_exactly(conn: socket.socket, n: int) -> bytes:
