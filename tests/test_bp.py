@@ -180,3 +180,15 @@ def test_edge_layout_matches_reference_for_any_schedule(rng, iterations, levels,
     left = np.roll(right, 3, axis=1) + rng.normal(0, 6, shape)
     kw = dict(method="bp", cost="sad", ndisp=6, levels=levels, iterations=iterations, disc=3.0, subpixel=True)
     np.testing.assert_array_equal(match(left, right, **kw), match(left, right, reference=True, **kw))
+
+
+@pytest.mark.parametrize("shape", [(5, 7), (4, 6), (1, 1), (3, 2)])
+def test_sum_2x2_is_the_zero_padded_block_sum_bit_for_bit(shape, rng):
+    from stereomatch.methods.bp import _sum_2x2
+
+    h, w = shape
+    a = rng.random(shape).astype(np.float32)
+    p = np.pad(a, ((0, h % 2), (0, w % 2)))
+    want = p[0::2, 0::2] + p[1::2, 0::2] + p[0::2, 1::2] + p[1::2, 1::2]
+    got = _sum_2x2(a)
+    assert got.dtype == np.float32 and got.tobytes() == want.tobytes()

@@ -503,11 +503,22 @@ def _level_shapes(shape: tuple[int, int], levels: int) -> list[tuple[int, int]]:
     return shapes
 
 
-def _sum_2x2(a: np.ndarray) -> np.ndarray:
+@numba.njit(cache=True, nogil=True)
+def _sum_2x2(a):  # pragma: no cover - compiled
+    """(ceil(h/2), ceil(w/2)) sums of 2 x 2 blocks of the (h, w) ``a``, zero past an odd edge;
+    summed ((top-left + bottom-left) + top-right) + bottom-right in ``a``'s type, as numpy's
+    strided adds of the zero-padded array did (which took 50 ms of a 0.8 s BP on Motorcycle)."""
     h, w = a.shape
-    if h % 2 or w % 2:
-        a = np.pad(a, ((0, h % 2), (0, w % 2)))
-    return a[0::2, 0::2] + a[1::2, 0::2] + a[0::2, 1::2] + a[1::2, 1::2]
+    out = np.empty(((h + 1) // 2, (w + 1) // 2), a.dtype)
+    zero = np.zeros(1, a.dtype)[0]
+    for i in range(out.shape[0]):
+        y1 = 2 * i + 1
+        for j in range(out.shape[1]):
+            x1 = 2 * j + 1
+            t = a[2 * i, 2 * j] + (a[y1, 2 * j] if y1 < h else zero)
+            t = t + (a[2 * i, x1] if x1 < w else zero)
+            out[i, j] = t + (a[y1, x1] if y1 < h and x1 < w else zero)
+    return out
 
 
 def match_bp(
