@@ -25,7 +25,7 @@ def _single_level(data, iterations, s, disc, quadratic, reference):
         data.shape[0], iterations, (np.float32(s), np.float32(disc), quadratic)
     )
     runner.start(data.shape[1:])
-    return runner.run(data, last=True)[0]
+    return runner.run(np.ascontiguousarray(data.transpose(1, 2, 0)), last=True)[0]  # the levels take (H, W, D)
 
 
 @pytest.mark.parametrize("quadratic", [False, True], ids=["linear", "quadratic"])
@@ -167,7 +167,7 @@ def test_bad_options(opts, msg):
 def test_memory_budget_stops_before_work():
     img = np.zeros((100, 200))
     need = bp.memory_needed((100, 200), 50)
-    assert need == 3 * 100 * 200 * 50 * 4 + 16 * 100 * 200 * 4
+    assert need == 3 * 100 * 200 * 50 * 4 + (16 + bp._SLICE_BLOCK) * 100 * 200 * 4  # + a block of 16 slices
     with pytest.raises(MemoryError, match=r"needs about 0\.01 GiB, over the memory budget of 0\.00 GiB"):
         match(img, img, method="bp", cost="sad", ndisp=50, memory_budget=1e6)
     assert bp.available_memory() > 0

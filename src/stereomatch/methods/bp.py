@@ -35,8 +35,11 @@ per cost by the leave-one-scene-out procedure of :mod:`stereomatch.tuning` on th
 MiddEval3 Q scenes (README, "How the defaults were chosen"): held-out mean bad-2 nonocc SAD
 20.5 %, MSE 19.2 %, NCC 10.9 %, census 6.5 %.
 
-Memory. Storage is float32: the data term in the (L, H, W) layout of the cost slices (written
-slice by slice, no transposed copy) and the messages in an *edge* layout: one (H, W, L) volume
+Memory. Storage is float32: the data term in an (H, W, L) layout, a pixel's L costs side by
+side like its messages (the cost slices arrive one disparity at a time: they are written in
+blocks of :data:`_SLICE_BLOCK` slices, a cache line per pixel at a time; in the (L, H, W) layout
+of the slices a half-sweep read each pixel's costs from L planes a few MB apart, which cost
+more than a quarter of it), and the messages in an *edge* layout: one (H, W, L) volume
 for the vertical edges and one for the horizontal ones, a single slot per edge. Each edge joins
 a pixel of each colour, and of its two messages only the one sent last is ever read again (the
 receiver reads it in the next half-sweep, then overwrites it with its answer), so a pixel's new
@@ -174,7 +177,10 @@ def _send(tot, m_in, out, f, h, s, disc, quadratic, v, z):  # pragma: no cover -
         out[d] = (f[d] if f[d] < cap else cap) - hmin
 
 
-_LANES = 16  # pixels whose linear distance transforms run side by side (the DT is a serial chain)
+#: Pixels whose linear distance transforms run side by side (the DT is a serial chain over the
+#: labels): 64 float32 lanes are four AVX-512 vectors in flight. Measured on a 741 x 500 x 70
+#: half-sweep, 2 threads: 16 lanes 72 ms, 32 62, 48 55, 64 51, 96 50 (with the (H, W, D) data).
+_LANES = 64
 
 
 @numba.njit(cache=True, inline="always")
@@ -242,7 +248,7 @@ def _sweep(data, E, parity, s, disc, quadratic, mode, cap, best, cb):  # pragma:
                 b, c = _edge(E, zero, y, x, 0), _edge(E, zero, y, x, 1)
                 e, g = _edge(E, zero, y, x, 2), _edge(E, zero, y, x, 3)
                 for d in range(D):
-                    tot1[d] = data[d, y, x] + b[d] + c[d] + e[d] + g[d]
+                    tot1[d] = data[y, x, d] + b[d] + c[d] + e[d] + g[d]
                 if mode == 1:
                     cap[0, y, x // 2], cap[1, y, x // 2], cap[2, y, x // 2], cap[3, y, x // 2] = b, c, e, g
                 elif mode == 2:
@@ -256,34 +262,34 @@ def _sweep(data, E, parity, s, disc, quadratic, mode, cap, best, cb):  # pragma:
                 if x < W - 1:
                     _send(tot1, g, g, f1, h, s32, disc32, True, v, z)
             continue
-        # Linear smoothness: K pixels at a time in a (D, K) layout, so the forward and backward
-        # passes run K independent chains (vectorised), each with the exact per-pixel arithmetic.
-        tot = np.zeros((D, K), np.float32)
+        # Linear smoothness: K pixels at a time. Each pixel's total (data + 4 messages) is built
+        # in a (K, D) row, contiguous like the data and the messages (vectorised); the distance
+        # transforms run in a (D, K) layout, K independent chains side by side, each with the
+        # exact per-pixel arithmetic.
+        tot = np.zeros((K, D), np.float32)
         f = np.zeros((D, K), np.float32)
         hmin = np.zeros(K, np.float32)
         col = np.empty(D, np.float32)
         for c0 in range(0, npix, K):
             kk = min(K, npix - c0)
-            # data term first, d outer: the K pixels of one d share a cache line of the (D, H, W) slice
-            for d in range(D):
-                for k in range(kk):
-                    tot[d, k] = data[d, y, x0 + 2 * (c0 + k)]
             for k in range(kk):
                 x = x0 + 2 * (c0 + k)
+                for d in range(D):
+                    tot[k, d] = data[y, x, d]
                 for direction in range(4):  # tot = (((data + up) + down) + left) + right
                     a, yy, xx = _slot(H, W, y, x, direction)
                     if a >= 0:
                         for d in range(D):
-                            tot[d, k] += E[a, yy, xx, d]
+                            tot[k, d] += E[a, yy, xx, d]
                     else:
                         for d in range(D):
-                            tot[d, k] += np.float32(0.0)
+                            tot[k, d] += np.float32(0.0)
                     if mode == 1:
                         for d in range(D):
                             cap[direction, y, x // 2, d] = E[a, yy, xx, d] if a >= 0 else np.float32(0.0)
                 if mode == 2:
                     for d in range(D):
-                        col[d] = tot[d, k]
+                        col[d] = tot[k, d]
                     _belief(col, best, cb, y, x)
             for direction in range(4):
                 if (direction == 0 and y == 0) or (direction == 1 and y == H - 1):
@@ -292,7 +298,7 @@ def _sweep(data, E, parity, s, disc, quadratic, mode, cap, best, cb):  # pragma:
                     a, yy, xx = _slot(H, W, y, x0 + 2 * (c0 + k), direction)
                     m = np.float32(np.inf)
                     for d in range(D):
-                        hd = tot[d, k] - (E[a, yy, xx, d] if a >= 0 else np.float32(0.0))
+                        hd = tot[k, d] - (E[a, yy, xx, d] if a >= 0 else np.float32(0.0))
                         f[d, k] = hd
                         if hd < m:
                             m = hd
@@ -326,7 +332,7 @@ def _beliefs(data, E, parity, best, cb):  # pragma: no cover - compiled
             mu, md = _edge(E, zero, y, x, 0), _edge(E, zero, y, x, 1)
             ml, mr = _edge(E, zero, y, x, 2), _edge(E, zero, y, x, 3)
             for d in range(D):
-                tot[d] = (((data[d, y, x] + mu[d]) + md[d]) + ml[d]) + mr[d]
+                tot[d] = (((data[y, x, d] + mu[d]) + md[d]) + ml[d]) + mr[d]
             _belief(tot, best, cb, y, x)
 
 
@@ -385,7 +391,7 @@ def _half_sweep_reference(data, mu, md, ml, mr, parity, s, disc, quadratic) -> N
     H, W, _ = mu.shape
     yy, xx = np.mgrid[0:H, 0:W]
     colour = (yy + xx) % 2 == parity
-    tot = data.transpose(1, 2, 0) + mu + md + ml + mr
+    tot = data + mu + md + ml + mr
     # (incoming array excluded, target array, source slice, target slice)
     moves = [
         (mu, md, (slice(1, None), slice(None)), (slice(None, -1), slice(None))),
@@ -400,7 +406,7 @@ def _half_sweep_reference(data, mu, md, ml, mr, parity, s, disc, quadratic) -> N
 
 
 def _beliefs_reference(data, mu, md, ml, mr):
-    tot = data.transpose(1, 2, 0) + mu + md + ml + mr
+    tot = data + mu + md + ml + mr
     best = np.argmin(tot, axis=-1).astype(np.int32)
     idx = best[..., None]
     pad = np.pad(tot, ((0, 0), (0, 0), (1, 1)), constant_values=np.inf)
@@ -433,7 +439,7 @@ class _EdgeLevels:
         """``iterations`` at this level; the last one keeps what the next step needs: the senders'
         incoming messages (``cap``, for the finer level) or, at the finest level, their beliefs
         (the other colour's come from the edges after it). Returns the beliefs when ``last``."""
-        D, h, w = data.shape
+        h, w, D = data.shape
         mode = 2 if last else 1
         cap = np.zeros((4, h, (w + 1) // 2, D) if mode == 1 else (4, 1, 1, 1), np.float32)
         best = np.zeros((h, w) if last else (1, 1), np.int32)
@@ -485,12 +491,43 @@ def available_memory() -> int:
     return int(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
 
 
+#: Cost slices written into the (H, W, L) data term together: 16 float32 = a 64-byte cache line.
+_SLICE_BLOCK = 16
+
+
 def memory_needed(shape: tuple[int, int], ndisp: int) -> int:
     """Peak bytes of :func:`match_bp`: the data term and two edge-message volumes (float32), or
     the same three volumes while a level is refined (fine edges, coarse edges and ``cap``), plus
-    images and beliefs."""
+    images, beliefs and the block of slices waiting to be written into the data term."""
     h, w = shape
-    return 3 * h * w * ndisp * 4 + 16 * h * w * 4
+    return 3 * h * w * ndisp * 4 + (16 + _SLICE_BLOCK) * h * w * 4
+
+
+@numba.njit(cache=True, parallel=True, nogil=True)
+def _put_slices(data, block, d0, n):  # pragma: no cover - compiled
+    """``data[y, x, d0 + j] = block[j, y, x]`` for j < n: a block of (H, W) slices into the
+    (H, W, L) data term."""
+    H, W = data.shape[:2]
+    for y in numba.prange(H):
+        for x in range(W):
+            for j in range(n):
+                data[y, x, d0 + j] = block[j, y, x]
+
+
+def _pixel_major(slices, shape, ndisp) -> np.ndarray:
+    """The (H, W, ndisp) float32 volume of streamed ``(d, C_d)`` slices, d = 0, 1, ...; it holds
+    one :data:`_SLICE_BLOCK` of slices besides the volume."""
+    data = np.empty(shape + (ndisp,), np.float32)
+    block = np.empty((min(_SLICE_BLOCK, ndisp),) + shape, np.float32)
+    d0 = 0
+    for d, c in slices:
+        block[d - d0] = c
+        if d - d0 == len(block) - 1:
+            _put_slices(data, block, d0, len(block))
+            d0 = d + 1
+    if d0 < ndisp:
+        _put_slices(data, block, d0, ndisp - d0)
+    return data
 
 
 def _level_shapes(shape: tuple[int, int], levels: int) -> list[tuple[int, int]]:
@@ -582,12 +619,11 @@ def match_bp(
                 vol[d] = cur
         for k in range(len(coarse) - 1, -1, -1):
             levels_run.start(shapes[k + 1])
-            levels_run.run(coarse[k], last=False)
+            # (H, W, L) like the finest level's; a coarse level is small next to the peak
+            levels_run.run(np.ascontiguousarray(coarse[k].transpose(1, 2, 0)), last=False)
             coarse[k] = None  # free this level's data before the finer level allocates
     levels_run.start(left.shape)  # the coarse messages are freed here, before the data term
-    data = np.empty((ndisp,) + left.shape, np.float32)
-    for d, c in data_slices():
-        data[d] = c
+    data = _pixel_major(data_slices(), left.shape, ndisp)
     best, c_prev, c_best, c_next = levels_run.run(data, last=True)
     if subpixel:
         from ..costs import subpixel_parabola
