@@ -504,29 +504,29 @@ def memory_needed(shape: tuple[int, int], ndisp: int) -> int:
 
 
 @numba.njit(cache=True, parallel=True, nogil=True)
-def _put_slices(data, block, d0, n):  # pragma: no cover - compiled
-    """``data[y, x, d0 + j] = block[j, y, x]`` for j < n: a block of (H, W) slices into the
-    (H, W, L) data term."""
+def _put_slices(data, block, d0, n, lam, tau):  # pragma: no cover - compiled
+    """``data[y, x, d0 + j] = lam * min(block[j, y, x], tau)`` for j < n (float32, as numpy's
+    ``lam * np.minimum(c, tau)``): a block of (H, W) cost slices into the (H, W, L) data term."""
     H, W = data.shape[:2]
     for y in numba.prange(H):
         for x in range(W):
             for j in range(n):
-                data[y, x, d0 + j] = block[j, y, x]
+                data[y, x, d0 + j] = lam * np.minimum(block[j, y, x], tau)
 
 
-def _pixel_major(slices, shape, ndisp) -> np.ndarray:
-    """The (H, W, ndisp) float32 volume of streamed ``(d, C_d)`` slices, d = 0, 1, ...; it holds
-    one :data:`_SLICE_BLOCK` of slices besides the volume."""
+def _data_term(slices, shape, ndisp, lam, tau) -> np.ndarray:
+    """The (H, W, ndisp) float32 data term ``lam * min(C_d, tau)`` of the streamed ``(d, C_d)``
+    cost slices, d = 0, 1, ...; it holds one :data:`_SLICE_BLOCK` of slices besides the volume."""
     data = np.empty(shape + (ndisp,), np.float32)
     block = np.empty((min(_SLICE_BLOCK, ndisp),) + shape, np.float32)
     d0 = 0
     for d, c in slices:
         block[d - d0] = c
         if d - d0 == len(block) - 1:
-            _put_slices(data, block, d0, len(block))
+            _put_slices(data, block, d0, len(block), lam, tau)
             d0 = d + 1
     if d0 < ndisp:
-        _put_slices(data, block, d0, ndisp - d0)
+        _put_slices(data, block, d0, ndisp - d0, lam, tau)
     return data
 
 
@@ -623,7 +623,7 @@ def match_bp(
             levels_run.run(np.ascontiguousarray(coarse[k].transpose(1, 2, 0)), last=False)
             coarse[k] = None  # free this level's data before the finer level allocates
     levels_run.start(left.shape)  # the coarse messages are freed here, before the data term
-    data = _pixel_major(data_slices(), left.shape, ndisp)
+    data = _data_term(cost_slices(left, right, ndisp, cost, windows=(window,)), left.shape, ndisp, lam32, tau32)
     best, c_prev, c_best, c_next = levels_run.run(data, last=True)
     if subpixel:
         from ..costs import subpixel_parabola
