@@ -638,7 +638,7 @@ SPEC = MethodSpec(
     match=match_bp,
     options=OPTIONS,
     memory=lambda h, w, ndisp: memory_needed((h, w), ndisp),
-    seconds_per_gd=70.0,
+    seconds_per_gd=50.0,  # measured: median 46, 37-72 s/GD (270 Q maps, two jobs side by side)
     # Chosen by stereomatch.tuning (tau and lam per cost live in the cost specs' bp_tau, bp_lam).
     cost_defaults={"mse": {"disc": 10.0}, "ncc": {"disc": 10.0}, "census": {"disc": 5.0}},
     tune_space={"lam": (0.5, 1.0, 2.5, 5.0, 10.0), "tau": (0.5, 1.0, 1.5, 3.0, 6.0), "disc": (5.0, 10.0, 15.0, 30.0)},
