@@ -38,8 +38,8 @@ MiddEval3 Q scenes (README, "How the defaults were chosen"): held-out mean bad-2
 Memory. Storage is float32: the data term in an (H, W, L) layout, a pixel's L costs side by
 side like its messages (the cost slices arrive one disparity at a time: they are written in
 blocks of :data:`_SLICE_BLOCK` slices, a cache line per pixel at a time; in the (L, H, W) layout
-of the slices a half-sweep read each pixel's costs from L planes a few MB apart, which cost
-more than a quarter of it), and the messages in an *edge* layout: one (H, W, L) volume
+of the slices a half-sweep read each pixel's costs from L planes a few MB apart: 64 ms against
+51 for a 741 x 500 x 70 half-sweep on 2 threads), and the messages in an *edge* layout: one (H, W, L) volume
 for the vertical edges and one for the horizontal ones, a single slot per edge. Each edge joins
 a pixel of each colour, and of its two messages only the one sent last is ever read again (the
 receiver reads it in the next half-sweep, then overwrites it with its answer), so a pixel's new
