@@ -342,27 +342,32 @@ def _refine(Ec, cap, h, w):  # pragma: no cover - compiled
     parent's incoming messages (from the coarse edges if the parent is of colour 0, else as
     ``cap`` kept them in the coarse level's last half-sweep); colour 1's are overwritten before
     they are read."""
-    D = Ec.shape[3]
+    hc, wc, D = Ec.shape[1:]
     E = np.empty((2, h, w, D), np.float32)
-    V, Hz = E[0], E[1]
-    zero = np.zeros(D, np.float32)
-    for y in numba.prange(h):
+    for y in numba.prange(h):  # scalar indices throughout, no views (see _slot)
         for x in range(w):
-            for vertical in (True, False):
-                last = y == h - 1 if vertical else x == w - 1
-                dst = V[y, x] if vertical else Hz[y, x]
-                if last:
-                    dst[:] = 0
+            for a in range(2):  # the vertical edge (y, x)-(y + 1, x), then the horizontal one
+                if (y == h - 1) if a == 0 else (x == w - 1):
+                    for d in range(D):
+                        E[a, y, x, d] = np.float32(0.0)
                     continue
                 if (y + x) % 2 == 0:  # (y, x) is colour 0: its message from below / the right
-                    py, px, direction = y // 2, x // 2, 1 if vertical else 3
-                elif vertical:  # (y + 1, x) is colour 0: its message from above
+                    py, px, direction = y // 2, x // 2, 1 if a == 0 else 3
+                elif a == 0:  # (y + 1, x) is colour 0: its message from above
                     py, px, direction = (y + 1) // 2, x // 2, 0
                 else:  # (y, x + 1): from the left
                     py, px, direction = y // 2, (x + 1) // 2, 2
-                src = _edge(Ec, zero, py, px, direction) if (py + px) % 2 == 0 else cap[direction, py, px // 2]
-                for d in range(D):
-                    dst[d] = src[d]
+                if (py + px) % 2 == 0:
+                    b, yy, xx = _slot(hc, wc, py, px, direction)
+                    if b >= 0:
+                        for d in range(D):
+                            E[a, y, x, d] = Ec[b, yy, xx, d]
+                    else:
+                        for d in range(D):
+                            E[a, y, x, d] = np.float32(0.0)
+                else:
+                    for d in range(D):
+                        E[a, y, x, d] = cap[direction, py, px // 2, d]
     return E
 
 
