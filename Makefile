@@ -34,10 +34,12 @@ bench: setup
 bench-peers: setup
 	$(BIN)/python benchmarks/bench_peers.py
 
-# The pipeline on ../shared/data/middlebury-q (or SCENES=DIR): wall, matcher seconds, efficiency.
+# The pipeline on ../shared/data/middlebury-q (or SCENES=DIR): wall, matcher seconds, efficiency;
+# COPIES=3 runs each scene three times under three names (15 Q scenes, 270 maps).
 SCENES ?= ../shared/data/middlebury-q
+COPIES ?= 1
 bench-pipeline: setup
-	$(BIN)/python benchmarks/bench_pipeline.py --scenes $(SCENES) --cores $(CORES)
+	$(BIN)/python benchmarks/bench_pipeline.py --scenes $(SCENES) --cores $(CORES) --copies $(COPIES)
 
 # BP's peak memory at 1.5 MP, its speed beside cv2.StereoSGBM, and its time from Q to 2x size.
 bench-bp: setup
