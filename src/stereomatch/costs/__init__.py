@@ -36,6 +36,7 @@ from __future__ import annotations
 from collections.abc import Iterator, Sequence
 
 import cv2
+import numba
 import numpy as np
 
 __all__ = [
@@ -165,7 +166,8 @@ def difference_slices(left, right, ndisp: int, windows, weights, squared: bool):
     nch = lf.shape[0]
     acc = np.empty(lf.shape[1:], np.float32)
     diff = np.empty(lf.shape[1:], np.float32)
-    pixel = np.empty(lf.shape[1:], np.float32)
+    # one channel, one pixel window: the pixel cost is the slice (no copy of it per disparity)
+    pixel = acc if nch == 1 and windows == [1] else np.empty(lf.shape[1:], np.float32)
     for d in range(ndisp):
         for ch in range(nch):
             out = pixel if ch == 0 else diff
@@ -176,7 +178,8 @@ def difference_slices(left, right, ndisp: int, windows, weights, squared: bool):
                 cv2.add(pixel, diff, dst=pixel)
         if nch > 1:
             pixel *= np.float32(1.0 / nch)
-        combine(acc, pixel, windows, weights)
+        if pixel is not acc:
+            combine(acc, pixel, windows, weights)
         yield d, acc
 
 
@@ -201,6 +204,17 @@ def cost_volume(left, right, ndisp: int, cost, **kwargs) -> np.ndarray:
     return vol
 
 
+@numba.njit(cache=True, nogil=True)
+def _contrast_step(total, low, c):  # pragma: no cover - compiled
+    """``total += c`` (float64) and ``low = minimum(low, c)`` in one pass over an (H, W) slice
+    (numpy's two passes and the float64 temporary took 25 ms of a 0.57 s BP on Motorcycle)."""
+    for i in range(c.shape[0]):
+        for j in range(c.shape[1]):
+            v = c[i, j]
+            total[i, j] += v
+            low[i, j] = np.minimum(low[i, j], v)
+
+
 def slice_contrast(slices) -> float:
     """Mean over pixels of (mean_d C - min_d C) of streamed ``(d, C_d)`` slices, in the cost's
     units: how much a pixel's cost varies over the disparities, the scale that contrast-adaptive
@@ -212,8 +226,7 @@ def slice_contrast(slices) -> float:
         if total is None:
             total = np.zeros(c.shape, np.float64)
             low = np.full(c.shape, np.inf, np.float32)
-        total += c
-        np.minimum(low, c, out=low)
+        _contrast_step(total, low, c)
         n += 1
     if not n:
         return 0.0

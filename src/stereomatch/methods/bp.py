@@ -508,15 +508,21 @@ def memory_needed(shape: tuple[int, int], ndisp: int) -> int:
     return 3 * h * w * ndisp * 4 + (16 + _SLICE_BLOCK) * h * w * 4
 
 
+@numba.njit(cache=True, inline="always")
+def _term(c, lam, tau):  # pragma: no cover - compiled
+    """The data term of a cost ``c``: ``lam * min(c, tau)`` (float32 in, float32 out)."""
+    return lam * np.minimum(c, tau)
+
+
 @numba.njit(cache=True, parallel=True, nogil=True)
 def _put_slices(data, block, d0, n, lam, tau):  # pragma: no cover - compiled
-    """``data[y, x, d0 + j] = lam * min(block[j, y, x], tau)`` for j < n (float32, as numpy's
-    ``lam * np.minimum(c, tau)``): a block of (H, W) cost slices into the (H, W, L) data term."""
+    """``data[y, x, d0 + j] = lam * min(block[j, y, x], tau)`` for j < n: a block of (H, W)
+    cost slices into the (H, W, L) data term."""
     H, W = data.shape[:2]
     for y in numba.prange(H):
         for x in range(W):
             for j in range(n):
-                data[y, x, d0 + j] = lam * np.minimum(block[j, y, x], tau)
+                data[y, x, d0 + j] = _term(block[j, y, x], lam, tau)
 
 
 def _data_term(slices, shape, ndisp, lam, tau) -> np.ndarray:
@@ -546,20 +552,28 @@ def _level_shapes(shape: tuple[int, int], levels: int) -> list[tuple[int, int]]:
 
 
 @numba.njit(cache=True, nogil=True)
-def _sum_2x2(a):  # pragma: no cover - compiled
+def _sum_2x2(a, lam=None, tau=None):  # pragma: no cover - compiled
     """(ceil(h/2), ceil(w/2)) sums of 2 x 2 blocks of the (h, w) ``a``, zero past an odd edge;
     summed ((top-left + bottom-left) + top-right) + bottom-right in ``a``'s type, as numpy's
-    strided adds of the zero-padded array did (which took 50 ms of a 0.8 s BP on Motorcycle)."""
+    strided adds of the zero-padded array did (which took 50 ms of a 0.8 s BP on Motorcycle).
+    With ``lam`` and ``tau``: the sums of the data term ``lam * min(a, tau)`` (a cost slice's
+    first coarse level, without the full-size term as an array)."""
     h, w = a.shape
     out = np.empty(((h + 1) // 2, (w + 1) // 2), a.dtype)
     zero = np.zeros(1, a.dtype)[0]
     for i in range(out.shape[0]):
-        y1 = 2 * i + 1
+        y0, y1 = 2 * i, 2 * i + 1
         for j in range(out.shape[1]):
-            x1 = 2 * j + 1
-            t = a[2 * i, 2 * j] + (a[y1, 2 * j] if y1 < h else zero)
-            t = t + (a[2 * i, x1] if x1 < w else zero)
-            out[i, j] = t + (a[y1, x1] if y1 < h and x1 < w else zero)
+            x0, x1 = 2 * j, 2 * j + 1
+            if lam is None:
+                v00, v10 = a[y0, x0], a[y1, x0] if y1 < h else zero
+                v01, v11 = a[y0, x1] if x1 < w else zero, a[y1, x1] if y1 < h and x1 < w else zero
+            else:
+                v00 = _term(a[y0, x0], lam, tau)
+                v10 = _term(a[y1, x0], lam, tau) if y1 < h else zero
+                v01 = _term(a[y0, x1], lam, tau) if x1 < w else zero
+                v11 = _term(a[y1, x1], lam, tau) if y1 < h and x1 < w else zero
+            out[i, j] = ((v00 + v10) + v01) + v11
     return out
 
 
@@ -608,18 +622,15 @@ def match_bp(
         kappa = kappa if kappa > 0 else 1.0  # identical views: any scale will do
     lam32, tau32 = np.float32(lam / kappa), np.float32(tau * kappa)
 
-    def data_slices():
-        for d, c in cost_slices(left, right, ndisp, cost, windows=(window,)):
-            yield d, lam32 * np.minimum(c, tau32)
-
     args = (np.float32(s), np.float32(disc), quadratic)
     levels_run = _ReferenceLevels(ndisp, iterations, args) if reference else _EdgeLevels(ndisp, iterations, args)
     if len(shapes) > 1:
         # Coarse data terms straight from the streamed slices: the full-size volume is not held.
         coarse = [np.empty((ndisp,) + shp, np.float32) for shp in shapes[1:]]
-        for d, c in data_slices():
-            cur = c
-            for vol in coarse:
+        for d, c in cost_slices(left, right, ndisp, cost, windows=(window,)):
+            cur = _sum_2x2(c, lam32, tau32)  # the data term's 2 x 2 sums, straight from the cost
+            coarse[0][d] = cur
+            for vol in coarse[1:]:
                 cur = _sum_2x2(cur)
                 vol[d] = cur
         for k in range(len(coarse) - 1, -1, -1):
