@@ -37,8 +37,8 @@ def test_job_object_is_what_scripts_use():
 
 
 def test_only_descendants_of_the_owner_use_the_worker():
-    assert worker._local_job(str(os.getppid()))  # the parent of this process (pytest's launcher)
-    assert not worker._local_job("999999999")
+    assert worker.job_client.local_job(str(os.getppid()))  # the parent of this process (pytest's launcher)
+    assert not worker.job_client.local_job("999999999")
 
 
 def _command(entry, args):

@@ -43,8 +43,6 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import job_client  # noqa: E402
 from job_client import ENV, OWNER, SCRIPTS  # noqa: E402,F401
 
-_local_job = job_client.local_job
-
 
 class Named(list):
     """A list whose named entries are also attributes (Snakemake's Namedlist, as scripts use it)."""
@@ -128,20 +126,13 @@ def _execute(script: str, job: Job) -> int:
 # ----------------------------------------------------------------------------------------------
 # client
 # ----------------------------------------------------------------------------------------------
-def client(argv) -> int:
-    """``worker.py run ...``: the job through the worker, else in this process."""
+def client(argv, try_worker: bool = True) -> int:
+    """``worker.py run ...``: the job through the worker, else in this process; ``worker.py
+    here ...`` (``try_worker`` false: job_client.py found no worker): in this process."""
     t0 = time.time()
-    rc = job_client.try_worker(argv)
+    rc = job_client.try_worker(argv) if try_worker else None
     if rc is None:
         rc = _execute(argv[0], _job(_parsed(job_client.request_of(argv))))
-    job_client.trace(argv[1], t0)
-    return rc
-
-
-def here(argv) -> int:
-    """``worker.py here ...``: the job in this process (job_client.py found no worker)."""
-    t0 = time.time()
-    rc = _execute(argv[0], _job(_parsed(job_client.request_of(argv))))
     job_client.trace(argv[1], t0)
     return rc
 
@@ -325,7 +316,7 @@ def serve(path: str, parent: int, warm: list | None = None) -> int:
 
 def main(argv) -> int:
     if len(argv) == 7 and argv[0] in ("run", "here"):
-        return (client if argv[0] == "run" else here)(argv[1:])
+        return client(argv[1:], try_worker=argv[0] == "run")
     if len(argv) in (3, 4) and argv[0] == "serve":
         return serve(argv[1], int(argv[2]), json.loads(argv[3]) if len(argv) == 4 else None)
     usage = (

@@ -616,9 +616,13 @@ def match_bp(
             for im in (left, right)
         )
     shapes = _level_shapes(left.shape, levels)
+
+    def slices():  # streamed again for each pass (contrast, coarse levels, finest level)
+        return cost_slices(left, right, ndisp, cost, windows=(window,))
+
     kappa = 1.0
     if adaptive:
-        kappa = slice_contrast(cost_slices(left, right, ndisp, cost, windows=(window,)))
+        kappa = slice_contrast(slices())
         kappa = kappa if kappa > 0 else 1.0  # identical views: any scale will do
     lam32, tau32 = np.float32(lam / kappa), np.float32(tau * kappa)
 
@@ -627,7 +631,7 @@ def match_bp(
     if len(shapes) > 1:
         # Coarse data terms straight from the streamed slices: the full-size volume is not held.
         coarse = [np.empty((ndisp,) + shp, np.float32) for shp in shapes[1:]]
-        for d, c in cost_slices(left, right, ndisp, cost, windows=(window,)):
+        for d, c in slices():
             cur = _sum_2x2(c, lam32, tau32)  # the data term's 2 x 2 sums, straight from the cost
             coarse[0][d] = cur
             for vol in coarse[1:]:
@@ -639,7 +643,7 @@ def match_bp(
             levels_run.run(np.ascontiguousarray(coarse[k].transpose(1, 2, 0)), last=False)
             coarse[k] = None  # free this level's data before the finer level allocates
     levels_run.start(left.shape)  # the coarse messages are freed here, before the data term
-    data = _data_term(cost_slices(left, right, ndisp, cost, windows=(window,)), left.shape, ndisp, lam32, tau32)
+    data = _data_term(slices(), left.shape, ndisp, lam32, tau32)
     best, c_prev, c_best, c_next = levels_run.run(data, last=True)
     if subpixel:
         from ..costs import subpixel_parabola
