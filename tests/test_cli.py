@@ -109,8 +109,10 @@ def test_methods_lists_every_option(capsys):
         assert f"\n{m} [paper]:" in "\n" + out
         for name, default, _, _ in option_table(m):
             assert f"{name} = {default}" in out
-    assert "post-processing: lr_check = None, fill = False, median = 0" in out
-    assert "post-processing: lr_check = 1.0, fill = True, median = 3" in out  # sgm
+    assert "steps: aggregation = 'none', refine = ()" in out
+    assert "steps: aggregation = 'none', refine = ('lr_check', 'speckle', 'vote', 'fill', 'median')" in out  # sgm
+    for step in ("aggregation step cbca", "refinement step lr_check", "refinement step vote", "cbca_arm = 17"):
+        assert step in out
     for key in method_options("bm"):
         assert key in out  # cost options appear with their cost
 

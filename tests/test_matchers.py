@@ -147,7 +147,7 @@ def test_match_refuses_a_result_that_is_not_a_disparity_map(monkeypatch, result,
     _with_method(monkeypatch, result)
     img = np.random.default_rng(0).uniform(0, 255, (20, 40))
     with pytest.raises(ValueError, match="method 'odd' returned") as exc:
-        match(img, img, method="odd", cost="sad", ndisp=8, lr_check=None)
+        match(img, img, method="odd", cost="sad", ndisp=8, refine=[])
     assert message in str(exc.value)
 
 
@@ -159,5 +159,5 @@ def test_match_keeps_a_valid_sparse_result(monkeypatch):
 
     _with_method(monkeypatch, sparse)
     img = np.random.default_rng(0).uniform(0, 255, (20, 40))
-    d = match(img, img, method="odd", cost="sad", ndisp=8, lr_check=None)
+    d = match(img, img, method="odd", cost="sad", ndisp=8, refine=[])
     assert d.dtype == np.float32 and np.isnan(d[:, :5]).all() and (d[:, 5:] == 3).all()

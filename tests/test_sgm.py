@@ -48,18 +48,18 @@ def test_kernels_match_the_reference(rng, paths, adapt):
 
 
 def test_sgm_accuracy_and_postprocessing():
-    d, plain = scores("occlusion", "sgm", "census", lr_check=None, fill=False, median=0)
+    d, plain = scores("occlusion", "sgm", "census", refine=[])
     _, post = scores("occlusion", "sgm", "census")
     assert plain["bad1_nonocc"] < 5 and post["bad1_nonocc"] <= plain["bad1_nonocc"] + 0.5
     assert post["density_all"] == 100  # holes filled
-    _, holes = scores("occlusion", "sgm", "census", fill=False, median=0)
+    _, holes = scores("occlusion", "sgm", "census", refine=["lr_check"])
     assert 80 < holes["density_all"] < 100  # the check removes the occlusions and little else
 
 
 def test_aggregation_is_sgms_ingredient():
     """Without the path penalties SGM is the pixelwise census WTA; with them it is far better."""
-    _, flat = scores("lowtexture", "sgm", "census", P1=0.0, P2=0.0, lr_check=None, fill=False, median=0)
-    _, smooth = scores("lowtexture", "sgm", "census", lr_check=None, fill=False, median=0)
+    _, flat = scores("lowtexture", "sgm", "census", P1=0.0, P2=0.0, refine=[])
+    _, smooth = scores("lowtexture", "sgm", "census", refine=[])
     assert smooth["bad1_nonocc"] < flat["bad1_nonocc"] / 2, (smooth["bad1_nonocc"], flat["bad1_nonocc"])
 
 
@@ -102,8 +102,8 @@ def test_without_the_lr_check_no_right_map_is_computed(monkeypatch):
     real = semiglobal.winners
     monkeypatch.setattr(semiglobal, "winners", lambda S, want_right: calls.append(want_right) or real(S, want_right))
     left, right, *_ = scene("slanted")
-    match(left, right, method="sgm", cost="sad", ndisp=24, lr_check=None)
-    match(left, right, method="sgm", cost="sad", ndisp=24)  # default: lr_check 1.0
+    match(left, right, method="sgm", cost="sad", ndisp=24, refine=["fill", "median"])
+    match(left, right, method="sgm", cost="sad", ndisp=24)  # default: the refinement starts with lr_check
     assert calls == [False, True]
 
 

@@ -175,15 +175,15 @@ def test_a_map_without_corr_is_left_out_of_every_aggregate_and_said_so():
 def test_scorecard_states_options_that_differ_from_the_defaults():
     df = _scores(lambda s, m, c: 0.8).assign(width=8, height=8, ndisp=4)
     t3 = tables.table3(df)
-    md = tables.reproduction_markdown(t3, tables.claims(df), df, options={"bm-sad": {"lr_check": 0.0}})
-    assert "* bm-sad: lr_check = 0.0" in md
+    md = tables.reproduction_markdown(t3, tables.claims(df), df, options={"bm-sad": {"lr_threshold": 0.0}})
+    assert "* bm-sad: lr_threshold = 0.0" in md
     assert "library defaults (`stereomatch methods`)" in tables.reproduction_markdown(t3, tables.claims(df), df)
 
 
 def test_changed_options_compares_with_the_defaults_per_cost():
     from stereomatch import pipeline_config
 
-    cfg = {"methods": ["bm"], "costs": ["sad", "ncc"], "defaults": "tuned", "options": {"bm": {"lr_check": 0.0}}}
-    assert pipeline_config.changed_options(cfg) == {"bm-sad": {"lr_check": 0.0}, "bm-ncc": {"lr_check": 0.0}}
+    cfg = {"methods": ["bm"], "costs": ["sad", "ncc"], "defaults": "tuned", "options": {"bm": {"lr_threshold": 0.0}}}
+    assert pipeline_config.changed_options(cfg) == {"bm-sad": {"lr_threshold": 0.0}, "bm-ncc": {"lr_threshold": 0.0}}
     cfg["options"] = {}
     assert pipeline_config.changed_options(cfg) == {}

@@ -3,7 +3,15 @@
 
 from __future__ import annotations
 
-from .registry import accepted_costs, cost_specs, method_spec, method_specs, post_options
+from .registry import (
+    accepted_costs,
+    aggregation_specs,
+    cost_specs,
+    method_spec,
+    method_specs,
+    post_options,
+    refinement_specs,
+)
 from .spec import MethodSpec, Option
 
 __all__ = ["describe", "option_table"]
@@ -31,6 +39,13 @@ def _post_summary(spec: MethodSpec) -> str:
     return ", ".join(f"{k} = {o.default!r}" for k, o in post_options(spec).items())
 
 
+def _steps():
+    """(kind, name, spec) of every registered aggregation and refinement step."""
+    return [("aggregation", n, s) for n, s in aggregation_specs().items()] + [
+        ("refinement", n, s) for n, s in refinement_specs().items()
+    ]
+
+
 def describe(markdown: bool = False) -> str:
     """Every method with every option, its default and its meaning (``stereomatch methods``)."""
     lines = []
@@ -40,6 +55,11 @@ def describe(markdown: bool = False) -> str:
             opts = ", ".join(f"`{k}={o.default!r}`" for k, o in cs.options.items()) or "—"
             lines.append(f"| `{c}` | {cs.summary} | [{cs.nominal_range()[0]:g}, {cs.nominal_range()[1]:g}] | {opts} |")
         lines.append("")
+        lines += ["| step | kind | summary | options |", "|---|---|---|---|"]
+        for kind, n, st in _steps():
+            opts = ", ".join(f"`{k}={o.default!r}`" for k, o in st.options.items()) or "—"
+            lines.append(f"| `{n}` | {kind} | {st.summary} | {opts} |")
+        lines.append("")
         for m, spec in method_specs().items():
             lines += [
                 f"**`{m}`** — {spec.summary} (costs: {', '.join(accepted_costs(m))})",
@@ -48,17 +68,20 @@ def describe(markdown: bool = False) -> str:
                 "|---|---|---|---|",
             ]
             lines += [f"| `{k}` | `{d}` | {a} | {doc} |" for k, d, a, doc in option_table(m)]
-            lines += ["", f"Post-processing defaults: {_post_summary(spec)}.", ""]
+            lines += ["", f"Step defaults: {_post_summary(spec)}.", ""]
         return "\n".join(lines).rstrip() + "\n"
     for c, cs in cost_specs().items():
         opts = "".join(f"; {k} = {o.default!r}" for k, o in cs.options.items())
         lines.append(f"cost {c}: {cs.summary}{opts}")
+    for kind, n, st in _steps():
+        opts = "".join(f"; {k} = {o.default!r}" for k, o in st.options.items())
+        lines.append(f"{kind} step {n}: {st.summary}{opts}")
     lines.append("")
     for m, spec in method_specs().items():
         tag = " [paper]" if spec.paper else (" [reference]" if spec.reference else "")
         lines.append(f"{m}{tag}: {spec.summary} (costs: {', '.join(accepted_costs(m))})")
         for k, d, a, doc in option_table(m):
             lines.append(f"    {k} = {d}  ({a})  — {doc}")
-        lines.append(f"    post-processing: {_post_summary(spec)}")
+        lines.append(f"    steps: {_post_summary(spec)}")
         lines.append("")
     return "\n".join(lines).rstrip() + "\n"

@@ -60,7 +60,7 @@ def densify(disp: np.ndarray) -> np.ndarray:
         Each hole filled with the smaller nearest valid disparity on its row; a row without any
         takes the smallest valid disparity of the map; all NaN if the map has no valid pixel.
     """
-    from .postprocess import fill_holes
+    from .refinement.fill import fill_rows as fill_holes
 
     disp = np.asarray(disp, dtype=np.float64)
     valid = np.isfinite(disp)

@@ -1,10 +1,13 @@
-"""The one registry: method and cost names -> their specs, discovered through entry points.
+"""The one registry: method, cost and step names -> their specs, discovered through entry points.
 
-Methods register under the entry-point group ``stereomatch.methods`` and costs under
-``stereomatch.costs``; each entry point names a :class:`~stereomatch.spec.MethodSpec` or
-:class:`~stereomatch.spec.CostSpec` object. The built-ins register through this project's own
-``pyproject.toml`` exactly as a third-party package would. A plugin that fails to load gives a
-one-line warning naming its package and is skipped; the others still work.
+Methods register under the entry-point group ``stereomatch.methods``, costs under
+``stereomatch.costs``, cost-aggregation steps under ``stereomatch.aggregations`` and refinement
+steps under ``stereomatch.refinements``; each entry point names a
+:class:`~stereomatch.spec.MethodSpec`, :class:`~stereomatch.spec.CostSpec`,
+:class:`~stereomatch.spec.AggregationSpec` or :class:`~stereomatch.spec.RefinementSpec`. The
+built-ins register through this project's own ``pyproject.toml`` exactly as a third-party
+package would. A plugin that fails to load gives a one-line warning naming its package and is
+skipped; the others still work.
 
 :func:`match` checks the inputs and every option against its spec once, fills in the defaults
 and dispatches. :func:`check_options` is the same check without images (config validation).
@@ -12,6 +15,7 @@ and dispatches. :func:`check_options` is the same check without images (config v
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import warnings
 from collections.abc import Mapping
@@ -20,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from .spec import Cost, CostSpec, MethodSpec, Option, OptionError
+from .spec import AggregationSpec, Cost, CostSpec, MethodSpec, Option, OptionError, RefinementSpec, Step
 
 __all__ = [
     "Option",
@@ -39,10 +43,16 @@ __all__ = [
     "post_options",
     "cost_specs",
     "method_specs",
+    "aggregation_spec",
+    "aggregation_specs",
+    "refinement_spec",
+    "refinement_specs",
 ]
 
 METHOD_GROUP = "stereomatch.methods"
 COST_GROUP = "stereomatch.costs"
+AGGREGATION_GROUP = "stereomatch.aggregations"
+REFINEMENT_GROUP = "stereomatch.refinements"
 
 
 #: The distribution whose entry points are the built-ins: a plugin may not take their names.
@@ -97,10 +107,20 @@ def _costs() -> dict[str, CostSpec]:
     return _load(COST_GROUP, CostSpec)
 
 
+@functools.cache
+def _aggregations() -> dict[str, AggregationSpec]:
+    return _load(AGGREGATION_GROUP, AggregationSpec)
+
+
+@functools.cache
+def _refinements() -> dict[str, RefinementSpec]:
+    return _load(REFINEMENT_GROUP, RefinementSpec)
+
+
 def _reload() -> None:
     """Forget the discovered specs (tests that add a plugin to ``sys.path``)."""
-    _methods.cache_clear()
-    _costs.cache_clear()
+    for cached in (_methods, _costs, _aggregations, _refinements):
+        cached.cache_clear()
 
 
 _NAMES = ("METHODS", "COSTS", "PAPER_METHODS", "PAPER_COSTS")
@@ -140,12 +160,40 @@ def cost_spec(cost: str) -> CostSpec:
         raise KeyError(f"unknown cost {cost!r}; choose from {list(_costs())}") from None
 
 
+def aggregation_spec(name: str) -> AggregationSpec:
+    """The spec of a registered aggregation step (``KeyError`` naming the choices otherwise)."""
+    try:
+        return _aggregations()[name]
+    except KeyError:
+        raise KeyError(f"unknown aggregation step {name!r}; choose from {list(_aggregations())}") from None
+
+
+def refinement_spec(name: str) -> RefinementSpec:
+    """The spec of a registered refinement step (``KeyError`` naming the choices otherwise)."""
+    try:
+        return _refinements()[name]
+    except KeyError:
+        raise KeyError(f"unknown refinement step {name!r}; choose from {list(_refinements())}") from None
+
+
+def aggregation_specs() -> dict[str, AggregationSpec]:
+    """Every registered aggregation step, in listing order."""
+    return dict(_aggregations())
+
+
+def refinement_specs() -> dict[str, RefinementSpec]:
+    """Every registered refinement step, in listing order."""
+    return dict(_refinements())
+
+
 def _cost_options() -> dict[str, tuple[str, Option]]:
-    """Every cost's own options: key -> (cost name, option). Every method accepts them."""
+    """Every cost's and every step's own options: key -> (owner name, option). Every method
+    accepts them."""
     out: dict[str, tuple[str, Option]] = {}
-    for name, spec in _costs().items():
-        for key, opt in spec.options.items():
-            out.setdefault(key, (name, opt))
+    for group in (_costs(), _aggregations(), _refinements()):
+        for name, spec in group.items():
+            for key, opt in spec.options.items():
+                out.setdefault(key, (name, opt))
     return out
 
 
@@ -160,26 +208,31 @@ def cost_specs() -> dict[str, CostSpec]:
 
 
 def post_options(spec: MethodSpec) -> dict[str, Option]:
-    """The post-processing options every method accepts (:mod:`stereomatch.postprocess`), with
-    the method's own defaults."""
+    """The step options every method accepts — ``aggregation`` (a registered
+    :class:`~stereomatch.spec.AggregationSpec` or ``none``) and ``refine`` (registered
+    :class:`~stereomatch.spec.RefinementSpec` names, in order) — with the method's defaults."""
     d = spec.post_defaults
     return {
-        "lr_check": Option(d.get("lr_check"), "left-right check threshold (None: off)", kind="float", lo=0,
-                           unit="px", nullable=True),
-        "fill": Option(d.get("fill", False), "fill invalid pixels with the smaller nearest valid disparity on the row",
-                       kind="bool"),
-        "median": Option(d.get("median", 0), "median filter of the map: 0 (off), 3 or 5", kind="int", lo=0, hi=5),
+        "aggregation": Option(d.get("aggregation", "none"), "cost aggregation step applied to every cost slice",
+                              kind="str", choices=("none", *_aggregations())),
+        "refine": Option(tuple(d.get("refine", ())), "refinement steps run on the map, in order", kind="steps",
+                         choices=tuple(_refinements())),
     }  # fmt: skip
+
+
+def _step_default(spec: MethodSpec, key: str, opt: Option) -> Option:
+    """A step's option with the method's own default (``post_defaults``) where it sets one."""
+    return dataclasses.replace(opt, default=spec.post_defaults[key]) if key in spec.post_defaults else opt
 
 
 def method_options(method: str) -> dict[str, Option]:
     """Every option ``method`` accepts with its default: its own, the costs', post-processing."""
     spec = method_spec(method)
     opts = dict(spec.options)
-    for key, (_, opt) in _cost_options().items():
-        opts.setdefault(key, opt)
     for key, opt in post_options(spec).items():
         opts.setdefault(key, opt)
+    for key, (_, opt) in _cost_options().items():
+        opts.setdefault(key, _step_default(spec, key, opt))
     return opts
 
 
@@ -243,10 +296,14 @@ def check_options(
                 and min((values[k],) if opt.kind == "window" else values[k]) < cs.min_window
             ):
                 raise OptionError(f"{prefix}.{k}={values[k]!r}: cost {cost} needs windows of at least {cs.min_window}")
-    if values.get("median") not in (None, 0, 3, 5):
-        raise OptionError(f"{prefix}.median={values['median']!r}: must be 0, 3 or 5")
     if spec.check is not None:
         spec.check(values, cost, prefix)
+    steps = [refinement_spec(r) for r in values["refine"]]
+    if values["aggregation"] != "none":
+        steps.append(aggregation_spec(values["aggregation"]))
+    for step in steps:
+        if step.check is not None:
+            step.check(values, shape, prefix)
     if shape is not None:
         for k, opt in known.items():
             widest = opt.widest_window(values[k])
@@ -256,10 +313,16 @@ def check_options(
 
 
 def bind_cost(cost: str, params: Mapping[str, Any]) -> Cost:
-    """A :class:`~stereomatch.spec.Cost` with the cost's own options taken from ``params``."""
+    """A :class:`~stereomatch.spec.Cost` with the cost's own options taken from ``params``, and
+    the aggregation step that ``params["aggregation"]`` names (if any) with its options."""
     spec = cost_spec(cost)
     own = {k: params.get(k, opt.default) for k, opt in spec.options.items()}
-    return Cost(spec, own)
+    name = params.get("aggregation") or "none"
+    step = None
+    if name != "none":
+        agg = aggregation_spec(name)
+        step = Step(agg, {k: params.get(k, opt.default) for k, opt in agg.options.items()})
+    return Cost(spec, own, step)
 
 
 def _check_pair(left, right, ndisp) -> tuple[np.ndarray, np.ndarray, int]:
@@ -350,20 +413,22 @@ def match(left: np.ndarray, right: np.ndarray, *, method: str, cost: str, ndisp:
     values = check_options(method, options, cost=cost, shape=left.shape)
     bound = bind_cost(cost, values)
     own = {k: values[k] for k in spec.options}
-    if values["lr_check"] is None:
-        disp = spec.match(left, right, cost=bound, ndisp=ndisp, **own)
-        right_map = None
-    elif spec.match_both is not None:
+    right_map = None
+    if "lr_check" in values["refine"] and spec.match_both is not None:  # both maps from one computation
         disp, right_map = spec.match_both(left, right, cost=bound, ndisp=ndisp, **own)
-    else:  # the right view's map: the same method on the mirrored pair, right as reference
-        disp = spec.match(left, right, cost=bound, ndisp=ndisp, **own)
-        right_map = np.fliplr(spec.match(np.fliplr(right).copy(), np.fliplr(left).copy(), cost=bound, ndisp=ndisp,
-                                         **own))  # fmt: skip
-    disp = _checked_result(disp, method, left.shape, ndisp)
-    if right_map is not None:
         right_map = _checked_result(right_map, method, left.shape, ndisp, "right map")
-    from .postprocess import apply
+    else:
+        disp = spec.match(left, right, cost=bound, ndisp=ndisp, **own)
+    disp = _checked_result(disp, method, left.shape, ndisp)
 
-    disp = apply(np.asarray(disp, np.float32), lambda: right_map, lr_check=values["lr_check"], fill=values["fill"],
-                 median_size=values["median"])  # fmt: skip
-    return np.ascontiguousarray(disp, dtype=np.float32)
+    def right_view():  # the right view's map, computed on first use
+        nonlocal right_map
+        if right_map is None:  # the same method on the mirrored pair, right as reference
+            mirrored = spec.match(np.fliplr(right).copy(), np.fliplr(left).copy(), cost=bound, ndisp=ndisp, **own)
+            right_map = np.fliplr(_checked_result(mirrored, method, left.shape, ndisp, "right map"))
+        return right_map
+
+    from .refinement import RefineState, run
+
+    state = RefineState.start(disp, left, right, bound, ndisp, right_view)
+    return np.ascontiguousarray(run(state, values["refine"], values), dtype=np.float32)

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["Option", "MethodSpec", "CostSpec", "Cost", "OptionError"]
+__all__ = ["Option", "MethodSpec", "CostSpec", "Cost", "OptionError", "AggregationSpec", "RefinementSpec", "Step"]
 
 
 class OptionError(ValueError):
@@ -41,10 +41,11 @@ class Option:
         and makes ``None`` an accepted value.
     doc : str
         One line; says what the option does.
-    kind : {'int', 'float', 'bool', 'str', 'window', 'windows', 'floats', 'shape'}
+    kind : {'int', 'float', 'bool', 'str', 'window', 'windows', 'floats', 'shape', 'steps'}
         ``window``: a positive odd int, pixels, smaller than the image; ``windows``: a
         non-empty list of them; ``floats``: a list of positive numbers; ``shape``: an
-        ``[h, w]`` pair of positive odd ints (or one odd int for a square).
+        ``[h, w]`` pair of positive odd ints (or one odd int for a square); ``steps``: a list
+        of distinct names from ``choices`` (possibly empty), in the order they run.
     lo, hi : float, optional
         Inclusive bounds (``lo_open``: ``lo`` exclusive).
     choices : tuple, optional
@@ -67,7 +68,9 @@ class Option:
 
     def allowed(self) -> str:
         """The allowed values in words (for errors and the generated option tables)."""
-        if self.choices is not None:
+        if self.kind == "steps":
+            text = "list of " + ", ".join(map(str, self.choices or ()))
+        elif self.choices is not None:
             text = " or ".join(repr(list(c)) if isinstance(c, tuple) else repr(c) for c in self.choices)
         elif self.kind in ("window", "windows"):
             text = "odd int >= 1" + (" (list)" if self.kind == "windows" else "")
@@ -101,6 +104,16 @@ class Option:
             if not isinstance(value, (bool, np.bool_)):
                 raise bad()
             return bool(value)
+        if kind == "steps":
+            items = [value] if isinstance(value, str) else value
+            if not isinstance(items, (list, tuple)) or not all(isinstance(v, str) for v in items):
+                raise bad()
+            unknown = [v for v in items if v not in (self.choices or ())]
+            if unknown:
+                raise bad(f"unknown step {unknown[0]!r}; steps: {list(self.choices or ())}")
+            if len(set(items)) != len(items):
+                raise bad("a step is listed twice")
+            return tuple(items)
         if kind == "str":
             if not isinstance(value, str) or (self.choices is not None and value not in self.choices):
                 raise bad()
@@ -219,11 +232,94 @@ class CostSpec:
 
 
 @dataclasses.dataclass(frozen=True)
+class AggregationSpec:
+    """A cost-aggregation step: turns each cost slice into its aggregate over a support region.
+
+    Any method that reads cost slices uses it (``aggregation`` option): the slices the method
+    asks for (its windows) are aggregated once more, disparity by disparity, before the method
+    sees them. A step knows no method and no cost.
+
+    Attributes
+    ----------
+    name : str
+    summary : str
+        One line.
+    prepare : callable
+        ``prepare(left, right, **params) -> aggregate``: from the (H, W) or (C, H, W) views the
+        cost compares, a function ``aggregate(d, C_d) -> (H, W) float32`` for the slice of
+        disparity d (left (y, x) against right (y, x - d)). A mean over a support region keeps
+        the cost's declared range.
+    options : mapping of str to Option
+        The step's own options (accepted by every method).
+    memory : callable
+        ``memory(h, w) -> bytes`` the step holds besides the slices.
+    seconds_per_gd : float
+        Seconds per 1e9 H W ndisp on one core (estimates).
+    check : callable, optional
+        ``check(values, shape, prefix)``: checks of the options against each other and, with
+        ``shape`` (H, W) known, against the image.
+    order : int
+        Listing order.
+    """
+
+    name: str
+    summary: str
+    prepare: Callable[..., Callable[[int, np.ndarray], np.ndarray]]
+    options: Mapping[str, Option] = dataclasses.field(default_factory=dict)
+    memory: Callable[[int, int], int] = lambda h, w: 0
+    seconds_per_gd: float = 0.0
+    check: Callable[[Mapping[str, Any], tuple[int, int] | None, str], None] | None = None
+    order: int = 100
+
+
+@dataclasses.dataclass(frozen=True)
+class RefinementSpec:
+    """A refinement (post-processing) step of a disparity map, run in the order of the
+    ``refine`` option after any method.
+
+    Attributes
+    ----------
+    name : str
+    summary : str
+        One line.
+    apply : callable
+        ``apply(state, **params) -> None``: reads and updates a
+        :class:`stereomatch.refinement.RefineState` (the map, its invalid-pixel labels, the
+        views, the bound cost and the right view's map on demand).
+    options : mapping of str to Option
+        The step's own options (accepted by every method).
+    check : callable, optional
+        ``check(values, shape, prefix)`` as for :class:`AggregationSpec`.
+    order : int
+        Listing order.
+    """
+
+    name: str
+    summary: str
+    apply: Callable[..., None]
+    options: Mapping[str, Option] = dataclasses.field(default_factory=dict)
+    check: Callable[[Mapping[str, Any], tuple[int, int] | None, str], None] | None = None
+    order: int = 100
+
+
+@dataclasses.dataclass(frozen=True)
+class Step:
+    """An aggregation step with its option values bound."""
+
+    spec: AggregationSpec
+    params: Mapping[str, Any]
+
+
+@dataclasses.dataclass(frozen=True)
 class Cost:
-    """A cost with its option values bound: what a method function receives as ``cost``."""
+    """A cost with its option values bound: what a method function receives as ``cost``.
+
+    ``aggregation`` (a bound :class:`AggregationSpec`, or None) aggregates every slice the cost
+    yields; an aggregated integer cost is no longer integer (:attr:`integer`)."""
 
     spec: CostSpec
     params: Mapping[str, Any]
+    aggregation: Step | None = None
 
     @property
     def name(self) -> str:
@@ -234,12 +330,22 @@ class Cost:
         """(lo, hi) of this cost's values with its bound options."""
         return self.spec.range_of(self.params)
 
+    @property
+    def integer(self) -> bool:
+        """Whether the slices take integer values only (an integer cost, not aggregated)."""
+        return self.spec.integer and self.aggregation is None
+
     def slices(self, left, right, ndisp: int, windows: Sequence[int] = (1,), weights=None):
-        """The cost slices (see :attr:`CostSpec.slices`) with this cost's options."""
+        """The cost slices (see :attr:`CostSpec.slices`) with this cost's options, each one
+        aggregated by :attr:`aggregation` where there is one."""
         for w in windows:
             if w < self.spec.min_window:
                 raise ValueError(f"cost {self.name} needs a window of at least {self.spec.min_window}, got {w}")
-        return self.spec.slices(left, right, ndisp, tuple(windows), weights, **self.params)
+        raw = self.spec.slices(left, right, ndisp, tuple(windows), weights, **self.params)
+        if self.aggregation is None:
+            return raw
+        aggregate = self.aggregation.spec.prepare(left, right, **self.aggregation.params)
+        return ((d, aggregate(d, c)) for d, c in raw)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -282,8 +388,9 @@ class MethodSpec:
         (dimensionless), so one value applies to any cost (the rule: the median of the
         method's values for the built-in costs; each module says which).
     post_defaults : mapping
-        Defaults of the post-processing options (``lr_check``, ``fill``, ``median``,
-        :mod:`stereomatch.postprocess`) for this method; absent keys are off.
+        This method's defaults of the step options: ``aggregation`` (default ``none``),
+        ``refine`` (default none: the paper's behaviour) and any step's own option
+        (:mod:`stereomatch.aggregation`, :mod:`stereomatch.refinement`).
     paper : bool
         One of the paper's six methods (Table 3 and the claims use these only).
     reference : bool

@@ -203,8 +203,8 @@ SPEC = MethodSpec(
     check=_check,
     memory=memory_needed,
     seconds_per_gd=30.0,
-    post_defaults={"lr_check": 1.0, "fill": True, "median": 3},
+    post_defaults={"refine": sg.REFINE},
     cost_defaults=sg.PENALTIES,
-    tune_space={"p2_gamma": (8.0, 16.0, 32.0), "paths": (4, 8), **sg.PENALTY_GRIDS},
+    tune_space={"p2_gamma": (8.0, 16.0, 32.0), "paths": (4, 8), **sg.PENALTY_GRIDS, **sg.REFINE_GRIDS},
     order=11,
 )

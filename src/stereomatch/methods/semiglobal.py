@@ -13,8 +13,9 @@ import numpy as np
 
 from ..spec import Option, OptionError
 
-__all__ = ["DIRECTIONS", "OPTIONS", "PENALTIES", "PENALTY_GRIDS", "FINE_LEVELS", "penalties", "quantisation",
-           "quantised_volume", "penalty2", "winners", "finish", "budgeted", "check_penalties"]  # fmt: skip
+__all__ = ["DIRECTIONS", "REFINE", "REFINE_GRIDS", "OPTIONS", "PENALTIES", "PENALTY_GRIDS", "FINE_LEVELS",
+           "penalties", "quantisation", "quantised_volume", "penalty2", "winners", "finish", "budgeted",
+           "check_penalties"]  # fmt: skip
 
 #: Directions (dx, dy) of the 16 paths; the first 4 and 8 are the 4- and 8-path sets.
 DIRECTIONS = (
@@ -23,6 +24,15 @@ DIRECTIONS = (
     (2, 1), (-2, 1), (2, -1), (-2, -1), (1, 2), (-1, 2), (1, -2), (-1, -2),
 )  # fmt: skip
 
+
+#: The semi-global methods' refinement (Hirschmüller 2008; Mei et al. 2011): the left-right
+#: check telling occlusions from mismatches, speckle removal, region voting, the fill (occlusions
+#: from the background, mismatches from the median along 16 directions), a median.
+REFINE = ("lr_check", "speckle", "vote", "fill", "median")
+
+#: The refinement knobs the tuning searches (each method's tune space): the speckle size (0:
+#: none removed) and the median's size.
+REFINE_GRIDS = {"speckle_size": (0, 20, 50), "median_size": (3, 5)}
 
 OPTIONS = {
     "paths": Option(8, "aggregation directions: 4, 8 or 16", kind="int", lo=4, hi=16),
@@ -99,7 +109,7 @@ def quantised_volume(left, right, ndisp, cost, window, levels, fast=True):
     h, w = left.shape
     C = np.empty((h, w, ndisp), np.uint16)
     vol = cost.spec.integer_volume
-    if fast and vol is not None and window == 1 and lo == 0 and float(scale).is_integer():
+    if fast and vol is not None and cost.aggregation is None and window == 1 and lo == 0 and float(scale).is_integer():
         np.multiply(vol(left, right, ndisp, **cost.params), np.uint16(scale), out=C, dtype=np.uint16)
         return C, scale
     for d, c in cost.slices(left, right, ndisp, (window,)):
@@ -137,7 +147,7 @@ def quantisation(cost, p2: float, paths: int) -> tuple[int, bool]:
     uint16 where they can; a continuous one the finest uint16 step (:data:`FINE_LEVELS`), its
     sums in uint32."""
     lo, hi = cost.range
-    if cost.spec.integer:
+    if cost.integer:
         levels = _levels(p2 / (hi - lo), paths)
         levels = max(int(hi - lo), int(levels // (hi - lo) * (hi - lo)))
     else:

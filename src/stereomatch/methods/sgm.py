@@ -24,10 +24,10 @@ S likewise. Each direction keeps only the
 previous one or two rows of L (a ring of three rows). Peak ≈ 4 bytes × H × W × D plus the
 ring buffers; a request over ``memory_budget`` stops before any work, as BP's does.
 
-Post-processing (Hirschmüller's, on by default here; the paper's six methods have none): the
-right disparity map from the same S, ``d_R(x) = argmin_d S(x + d, d)``, a left-right check
-(``lr_check`` px), holes filled with the smaller of the nearest valid disparities on the row
-(occlusions belong to the background), and a 3 × 3 median (``median``).
+Refinement (on by default here; the paper's six methods have none): the right disparity map
+from the same S, ``d_R(x) = argmin_d S(x + d, d)``, for the left-right check, then the steps
+of :data:`.semiglobal.REFINE` (:mod:`stereomatch.refinement`): occlusions told from mismatches,
+speckles removed, region voting, the fill and a median.
 
 Implementations: compiled numba kernels (rows or columns in parallel) and a plain-numpy
 reference (``reference=True``) of the same recursion for tests on small inputs.
@@ -44,6 +44,8 @@ from .semiglobal import (
     OPTIONS,
     PENALTIES,
     PENALTY_GRIDS,
+    REFINE,
+    REFINE_GRIDS,
     budgeted,
     check_penalties,
     quantisation,
@@ -246,10 +248,10 @@ SPEC = MethodSpec(
     check=_check,
     memory=lambda h, w, ndisp: memory_needed(h, w, ndisp, 4),  # uint32 sums: any cost but an integer one
     seconds_per_gd=12.0,
-    post_defaults={"lr_check": 1.0, "fill": True, "median": 3},
+    post_defaults={"refine": REFINE},
     # P1 and P2: fractions of the cost's declared range (semiglobal.PENALTIES), paths and p2_gamma
     # per cost (_OWN); the grids a quarter to 4x each cost's value
     cost_defaults={c: {**v, **_OWN.get(c, {})} for c, v in PENALTIES.items()},
-    tune_space={"p2_gamma": (8.0, 16.0, 32.0), "paths": (4, 8, 16), **PENALTY_GRIDS},
+    tune_space={"p2_gamma": (8.0, 16.0, 32.0), "paths": (4, 8, 16), **PENALTY_GRIDS, **REFINE_GRIDS},
     order=10,
 )

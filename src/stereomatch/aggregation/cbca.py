@@ -1,0 +1,227 @@
+"""Cross-based cost aggregation (Zhang, Lu & Lu, IEEE TCSVT 2009; CBCA in Pandora and in Mei et
+al.'s AD-Census): each pixel's support region is an upright cross of arms that stop at a colour
+edge, aggregated in O(1) per pixel with integral images.
+
+Arms. From pixel p, the arm towards one of the four neighbours' directions e is the number of
+consecutive pixels q = p + i e (i = 1, 2, ...) with ``max_c |I_c(q) - I_c(p)| < cbca_intensity``
+(the largest difference over the feature channels; one channel for gray views), at most
+``cbca_arm`` pixels and inside the image. Arms are computed on both views.
+
+Support region at disparity d (Zhang et al.'s combined region). p = (y, x) in the left view
+matches p' = (y, x - d) in the right (column 0 where x - d < 0, as the cost slices do). Each arm
+is the smaller of p's and p''s. The region is the union, over the pixels q of p's vertical
+segment, of q's horizontal segments; its aggregated cost is the mean of the slice over the
+region (so the cost keeps its declared range). Two passes of running sums: along the rows
+(horizontal segments), then along the columns (p's vertical segment). ``cbca_iterations``
+repeats the aggregation on its own output, alternating the order (vertical segments first on
+odd passes), as Mei et al. do (they use 4 passes).
+
+Kernels: numba (rows in parallel) with a plain-numpy reference of the same definitions
+(:func:`arms_reference`, :func:`aggregate_reference`) that the tests compare against a
+brute-force flood.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from ..spec import AggregationSpec, Option, OptionError
+
+__all__ = ["arms", "arms_reference", "aggregate_slice", "aggregate_reference", "prepare", "SPEC"]
+
+#: Arm order in the (4, H, W) arrays: left, right, up, down.
+LEFT, RIGHT, UP, DOWN = range(4)
+_STEPS = ((0, -1), (0, 1), (-1, 0), (1, 0))  # (dy, dx) of each arm
+
+
+def _features(view) -> np.ndarray:
+    v = np.asarray(view, np.float32)
+    return np.ascontiguousarray(v[None] if v.ndim == 2 else v)
+
+
+@numba.njit(cache=True, parallel=True, nogil=True)
+def _arms(img, tau, limit):  # pragma: no cover - compiled
+    nc, h, w = img.shape
+    out = np.zeros((4, h, w), np.int16)
+    for y in numba.prange(h):
+        for x in range(w):
+            for a in range(4):
+                dy = -1 if a == 2 else (1 if a == 3 else 0)
+                dx = -1 if a == 0 else (1 if a == 1 else 0)
+                n = 0
+                while n < limit:
+                    qy, qx = y + (n + 1) * dy, x + (n + 1) * dx
+                    if qy < 0 or qy >= h or qx < 0 or qx >= w:
+                        break
+                    similar = True
+                    for c in range(nc):
+                        if abs(img[c, qy, qx] - img[c, y, x]) >= tau:
+                            similar = False
+                            break
+                    if not similar:
+                        break
+                    n += 1
+                out[a, y, x] = n
+    return out
+
+
+def arms(view, intensity: float, limit: int) -> np.ndarray:
+    """The four arm lengths of every pixel: (4, H, W) int16, pixels, in the order left, right,
+    up, down (see the module docstring). ``view``: (H, W) or (C, H, W); ``intensity`` in the
+    view's units (grey levels); ``limit`` >= 1 pixels."""
+    return _arms(_features(view), np.float32(intensity), int(limit))
+
+
+def arms_reference(view, intensity: float, limit: int) -> np.ndarray:
+    """:func:`arms` in plain numpy: each arm grown while every step keeps the test true."""
+    img = _features(view)
+    nc, h, w = img.shape
+    out = np.zeros((4, h, w), np.int16)
+    alive = np.ones((4, h, w), bool)
+    ys, xs = np.mgrid[0:h, 0:w]
+    for n in range(1, limit + 1):
+        for a, (dy, dx) in enumerate(_STEPS):
+            qy, qx = ys + n * dy, xs + n * dx
+            inside = (qy >= 0) & (qy < h) & (qx >= 0) & (qx < w)
+            qyc, qxc = np.clip(qy, 0, h - 1), np.clip(qx, 0, w - 1)
+            diff = np.abs(img[:, qyc, qxc] - img).max(axis=0)
+            alive[a] &= inside & (diff < np.float32(intensity))
+            out[a] += alive[a]
+    return out
+
+
+@numba.njit(cache=True, parallel=True, nogil=True)
+def _aggregate(c, al, ar, d, vertical_first):  # pragma: no cover - compiled
+    h, w = c.shape
+    first = np.empty((h, w), np.float64)
+    count = np.empty((h, w), np.int32)
+    out = np.empty((h, w), np.float32)
+    # pass 1: each pixel q's own segment (horizontal, or vertical with vertical_first)
+    if not vertical_first:
+        for y in numba.prange(h):
+            pre = np.zeros(w + 1, np.float64)
+            for x in range(w):
+                pre[x + 1] = pre[x] + c[y, x]
+            for x in range(w):
+                xr = max(x - d, 0)
+                lo = min(al[0, y, x], ar[0, y, xr])
+                hi = min(al[1, y, x], ar[1, y, xr])
+                first[y, x] = pre[x + hi + 1] - pre[x - lo]
+                count[y, x] = lo + hi + 1
+    else:
+        pre = np.zeros((h + 1, w), np.float64)
+        for y in range(h):
+            for x in range(w):
+                pre[y + 1, x] = pre[y, x] + c[y, x]
+        for y in numba.prange(h):
+            for x in range(w):
+                xr = max(x - d, 0)
+                lo = min(al[2, y, x], ar[2, y, xr])
+                hi = min(al[3, y, x], ar[3, y, xr])
+                first[y, x] = pre[y + hi + 1, x] - pre[y - lo, x]
+                count[y, x] = lo + hi + 1
+    # pass 2: the sums of pass 1 over p's segment in the other direction, then the mean
+    if not vertical_first:
+        pre = np.zeros((h + 1, w), np.float64)
+        pren = np.zeros((h + 1, w), np.int64)
+        for y in range(h):
+            for x in range(w):
+                pre[y + 1, x] = pre[y, x] + first[y, x]
+                pren[y + 1, x] = pren[y, x] + count[y, x]
+        for y in numba.prange(h):
+            for x in range(w):
+                xr = max(x - d, 0)
+                lo = min(al[2, y, x], ar[2, y, xr])
+                hi = min(al[3, y, x], ar[3, y, xr])
+                out[y, x] = (pre[y + hi + 1, x] - pre[y - lo, x]) / (pren[y + hi + 1, x] - pren[y - lo, x])
+    else:
+        for y in numba.prange(h):
+            pre1 = np.zeros(w + 1, np.float64)
+            pren1 = np.zeros(w + 1, np.int64)
+            for x in range(w):
+                pre1[x + 1] = pre1[x] + first[y, x]
+                pren1[x + 1] = pren1[x] + count[y, x]
+            for x in range(w):
+                xr = max(x - d, 0)
+                lo = min(al[0, y, x], ar[0, y, xr])
+                hi = min(al[1, y, x], ar[1, y, xr])
+                out[y, x] = (pre1[x + hi + 1] - pre1[x - lo]) / (pren1[x + hi + 1] - pren1[x - lo])
+    return out
+
+
+def aggregate_slice(c, arms_left, arms_right, d: int, iterations: int = 1) -> np.ndarray:
+    """One slice C_d (H, W) aggregated over the combined crosses: (H, W) float32, the cost's
+    units. ``arms_left``/``arms_right``: :func:`arms` of the two views."""
+    out = np.ascontiguousarray(c, np.float32)
+    for i in range(iterations):
+        out = _aggregate(out, arms_left, arms_right, int(d), i % 2 == 1)
+    return out
+
+
+def aggregate_reference(c, arms_left, arms_right, d: int, iterations: int = 1) -> np.ndarray:
+    """:func:`aggregate_slice` by the definition: for every pixel, the region listed pixel by
+    pixel and its mean (plain numpy, small inputs)."""
+    h, w = c.shape
+    cur = np.asarray(c, np.float64)
+    for i in range(iterations):
+        nxt = np.empty((h, w))
+        outer, inner = ((0, 1), (2, 3)) if i % 2 == 1 else ((2, 3), (0, 1))
+        for y in range(h):
+            for x in range(w):
+
+                def arm(a, yy, xx):
+                    return min(int(arms_left[a, yy, xx]), int(arms_right[a, yy, max(xx - d, 0)]))
+
+                total, n = 0.0, 0
+                for k in range(-arm(outer[0], y, x), arm(outer[1], y, x) + 1):
+                    qy, qx = (y, x + k) if outer == (0, 1) else (y + k, x)
+                    for m in range(-arm(inner[0], qy, qx), arm(inner[1], qy, qx) + 1):
+                        ry, rx = (qy + m, qx) if inner == (2, 3) else (qy, qx + m)
+                        total += cur[ry, rx]
+                        n += 1
+                nxt[y, x] = total / n
+        cur = nxt
+    return cur.astype(np.float32)
+
+
+def prepare(left, right, cbca_intensity=20.0, cbca_arm=17, cbca_iterations=2):
+    """The aggregation of :class:`~stereomatch.spec.AggregationSpec`: arms of both views once,
+    then ``aggregate(d, C_d)`` per slice."""
+    al, ar = arms(left, cbca_intensity, cbca_arm), arms(right, cbca_intensity, cbca_arm)
+
+    def aggregate(d, c):
+        return aggregate_slice(c, al, ar, d, cbca_iterations)
+
+    return aggregate
+
+
+def _check(values, shape, prefix) -> None:
+    arm = values["cbca_arm"]
+    if shape is not None and arm >= max(shape):
+        raise OptionError(f"{prefix}.cbca_arm={arm!r}: arm longer than the {shape[1]}x{shape[0]} image")
+
+
+SPEC = AggregationSpec(
+    name="cbca",
+    summary="cross-based aggregation (Zhang et al. 2009): mean over colour-bounded upright crosses",
+    prepare=prepare,
+    options={
+        "cbca_intensity": Option(
+            20.0,
+            "cbca only: largest intensity difference inside an arm (exclusive)",
+            kind="float",
+            lo=0,
+            lo_open=True,
+            unit="grey levels",
+        ),
+        "cbca_arm": Option(17, "cbca only: longest arm", kind="int", lo=1, unit="px"),
+        "cbca_iterations": Option(
+            2, "cbca only: passes, alternating horizontal-first and vertical-first", kind="int", lo=1, hi=8
+        ),
+    },  # fmt: skip
+    memory=lambda h, w: 16 * h * w + 28 * h * w,  # two (4, H, W) int16 arm sets; sums, counts, output
+    seconds_per_gd=8.0,
+    check=_check,
+    order=1,
+)

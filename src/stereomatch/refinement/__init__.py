@@ -1,0 +1,102 @@
+"""Refinement steps (:class:`stereomatch.spec.RefinementSpec`): what runs on a disparity map after
+any method, in the order of the ``refine`` option, registered under the entry-point group
+``stereomatch.refinements`` like the methods and costs.
+
+The paper's six methods run none by default (the paper has none); the semi-global methods run
+Hirschmüller's (PAMI 2008) and Mei et al.'s (2011) refinement: ``lr_check`` (tells occlusions from
+mismatches), ``speckle`` (small connected regions removed), ``fill`` (occlusions from the
+background, mismatches from the median of the valid neighbours along 16 directions) and
+``median``. ``subpixel`` (a parabola through the cost at d - 1, d, d + 1) is for methods that
+give integer disparities.
+
+Every step reads and updates one :class:`RefineState`: the map (NaN = invalid) and, for each
+invalid pixel, why it is invalid (:data:`OCCLUDED`, :data:`MISMATCHED` or :data:`INVALID`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+
+__all__ = ["VALID", "OCCLUDED", "MISMATCHED", "INVALID", "RefineState", "run", "nearest_along"]
+
+#: Labels of :attr:`RefineState.labels`.
+VALID, OCCLUDED, MISMATCHED, INVALID = 0, 1, 2, 3
+
+
+@dataclasses.dataclass
+class RefineState:
+    """A map under refinement.
+
+    Attributes
+    ----------
+    disp : (H, W) ndarray of float32
+        Disparities, pixels; NaN = invalid.
+    labels : (H, W) ndarray of uint8
+        :data:`VALID`, or why a pixel is invalid: :data:`OCCLUDED` (no right pixel sees it),
+        :data:`MISMATCHED` (a wrong match: the left-right check or a filter removed it),
+        :data:`INVALID` (left invalid by the method).
+    left, right : (H, W) ndarray of float64
+        The views the method matched.
+    cost : stereomatch.spec.Cost
+        The bound cost the method used (steps that read costs use it).
+    ndisp : int
+    right_map : callable
+        ``right_map() -> (H, W) float32``: the right view's disparity map (computed once, on
+        first use).
+    """
+
+    disp: np.ndarray
+    labels: np.ndarray
+    left: np.ndarray
+    right: np.ndarray
+    cost: Any
+    ndisp: int
+    right_map: Callable[[], np.ndarray]
+
+    @classmethod
+    def start(cls, disp, left, right, cost, ndisp, right_map) -> RefineState:
+        disp = np.ascontiguousarray(disp, np.float32).copy()
+        labels = np.where(np.isnan(disp), INVALID, VALID).astype(np.uint8)
+        return cls(disp, labels, left, right, cost, ndisp, right_map)
+
+    def invalidate(self, mask: np.ndarray, label: int) -> None:
+        """Mark the valid pixels of ``mask`` invalid with ``label``."""
+        mask = mask & (self.labels == VALID)
+        self.disp[mask] = np.nan
+        self.labels[mask] = label
+
+
+def run(state: RefineState, steps: Sequence[str], values: dict) -> np.ndarray:
+    """Apply the named steps in order (their options from ``values``); the final map."""
+    from ..registry import refinement_spec
+
+    for name in steps:
+        spec = refinement_spec(name)
+        spec.apply(state, **{k: values[k] for k in spec.options})
+    return state.disp
+
+
+def nearest_along(disp: np.ndarray, directions: Sequence[tuple[int, int]]) -> np.ndarray:
+    """For every pixel, the first valid disparity met walking from it along each direction
+    (dx, dy): (H, W, n) float32, NaN where the walk leaves the image first (plain numpy,
+    one step of every walk at a time)."""
+    h, w = disp.shape
+    out = np.full((h, w, len(directions)), np.nan, np.float32)
+    ys, xs = np.mgrid[0:h, 0:w]
+    for i, (dx, dy) in enumerate(directions):
+        todo = np.ones((h, w), bool)
+        k = 1
+        while todo.any():
+            qy, qx = ys + k * dy, xs + k * dx
+            inside = (qy >= 0) & (qy < h) & (qx >= 0) & (qx < w)
+            todo &= inside
+            v = disp[np.clip(qy, 0, h - 1), np.clip(qx, 0, w - 1)]
+            hit = todo & ~np.isnan(v)
+            out[hit, i] = v[hit]
+            todo &= ~hit
+            k += 1
+    return out

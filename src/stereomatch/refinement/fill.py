@@ -1,0 +1,141 @@
+"""Filling of invalid pixels, occlusions and mismatches told apart (Hirschmüller, PAMI 2008,
+Sec. 4.3; Mei et al. 2011).
+
+From each invalid pixel, walk along ``fill_directions`` directions (8 or 16: the semi-global
+path directions) to the first valid pixel of the map before filling. An *occluded* pixel belongs
+to the farther surface: it takes the second-lowest of the disparities found (the lowest alone
+when only one is found; Hirschmüller's choice, which ignores a single low outlier). A
+*mismatched* pixel, or one the method left invalid, lies inside a surface: it takes the median
+of the disparities found. A pixel whose walks all leave the image stays invalid.
+
+``fill_directions`` 0 is the simpler rule along the row only: every invalid pixel takes the
+smaller of the nearest valid disparities to its left and right.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from ..methods.semiglobal import DIRECTIONS
+from ..spec import Option, OptionError, RefinementSpec
+from . import OCCLUDED, VALID, nearest_along
+
+__all__ = ["fill", "fill_reference", "fill_rows", "SPEC"]
+
+
+@numba.njit(cache=True, parallel=True, nogil=True)
+def _fill(disp, labels, dirs, occluded):  # pragma: no cover - compiled
+    h, w = disp.shape
+    n = dirs.shape[0]
+    out = disp.copy()
+    for y in numba.prange(h):
+        found = np.empty(n, np.float32)
+        for x in range(w):
+            if not np.isnan(disp[y, x]):
+                continue
+            m = 0
+            for i in range(n):
+                dx, dy = dirs[i, 0], dirs[i, 1]
+                qy, qx = y + dy, x + dx
+                while 0 <= qy < h and 0 <= qx < w:
+                    v = disp[qy, qx]
+                    if not np.isnan(v):
+                        found[m] = v
+                        m += 1
+                        break
+                    qy += dy
+                    qx += dx
+            if m == 0:
+                continue
+            vals = np.sort(found[:m])
+            if labels[y, x] == occluded:
+                out[y, x] = vals[1] if m > 1 else vals[0]
+            elif m % 2:
+                out[y, x] = vals[m // 2]
+            else:
+                out[y, x] = np.float32(0.5) * (vals[m // 2 - 1] + vals[m // 2])
+    return out
+
+
+def fill(disp, labels, directions: int = 16) -> np.ndarray:
+    """Invalid (NaN) pixels of ``disp`` (H, W) filled by the rule of the module docstring from
+    ``labels`` (H, W) uint8 (:mod:`stereomatch.refinement` labels); (H, W) float32."""
+    dirs = np.array(DIRECTIONS[:directions], np.int64)
+    return _fill(np.ascontiguousarray(disp, np.float32), np.ascontiguousarray(labels, np.uint8), dirs, OCCLUDED)
+
+
+def fill_reference(disp, labels, directions: int = 16) -> np.ndarray:
+    """:func:`fill` in plain numpy (:func:`~stereomatch.refinement.nearest_along`)."""
+    disp = np.asarray(disp, np.float32)
+    found = nearest_along(disp, DIRECTIONS[:directions])
+    out = disp.copy()
+    for y, x in zip(*np.nonzero(np.isnan(disp))):
+        vals = np.sort(found[y, x][~np.isnan(found[y, x])])
+        if not len(vals):
+            continue
+        if labels[y, x] == OCCLUDED:
+            out[y, x] = vals[1] if len(vals) > 1 else vals[0]
+        else:
+            out[y, x] = np.float32(np.median(vals))
+    return out
+
+
+@numba.njit(cache=True, parallel=True, nogil=True)
+def _fill_rows(disp):  # pragma: no cover - compiled
+    h, w = disp.shape
+    out = disp.copy()
+    for y in numba.prange(h):
+        left = np.empty(w, np.float32)
+        last = np.float32(np.nan)
+        for x in range(w):
+            if not np.isnan(disp[y, x]):
+                last = disp[y, x]
+            left[x] = last
+        last = np.float32(np.nan)
+        for x in range(w - 1, -1, -1):
+            if not np.isnan(disp[y, x]):
+                last = disp[y, x]
+            elif np.isnan(left[x]):
+                out[y, x] = last
+            elif np.isnan(last):
+                out[y, x] = left[x]
+            else:
+                out[y, x] = min(left[x], last)
+    return out
+
+
+def fill_rows(disp) -> np.ndarray:
+    """Invalid pixels filled with the smaller nearest valid disparity on their row (the
+    ``fill_directions`` 0 rule); (H, W) float32."""
+    return _fill_rows(np.ascontiguousarray(disp, np.float32))
+
+
+def apply(state, fill_directions):
+    """The refinement step: fill, then mark the filled pixels valid."""
+    out = fill_rows(state.disp) if fill_directions == 0 else fill(state.disp, state.labels, fill_directions)
+    state.labels[~np.isnan(out)] = VALID
+    state.disp = out
+
+
+def _check(values, shape, prefix):
+    if values["fill_directions"] not in (0, 8, 16):
+        raise OptionError(f"{prefix}.fill_directions={values['fill_directions']!r}: must be 0 (the row), 8 or 16")
+
+
+SPEC = RefinementSpec(
+    name="fill",
+    summary="fill invalid pixels: occlusions from the background, mismatches from the median along 16 directions",
+    apply=apply,
+    options={
+        "fill_directions": Option(
+            16,
+            "fill only: directions searched for valid neighbours: 8 or 16 (0: the row's smaller neighbour)",
+            kind="int",
+            lo=0,
+            hi=16,
+        )
+    },  # fmt: skip
+    check=_check,
+    order=3,
+)

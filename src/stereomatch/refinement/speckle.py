@@ -1,0 +1,49 @@
+"""Speckle (peak) removal by connected components (Hirschmüller, PAMI 2008, Sec. 4.2), with
+OpenCV's ``filterSpeckles``.
+
+Neighbouring pixels (4-connected) whose disparities differ by at most ``speckle_range`` belong
+to one region; a region of at most ``speckle_size`` pixels is a wrong match floating in front
+of or behind its surroundings and is removed (its pixels become invalid, labelled mismatched,
+for ``fill``). OpenCV works on 16 × the disparity as int16 (a 1/16 px grid), as its SGBM does.
+"""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+from ..spec import Option, RefinementSpec
+from . import MISMATCHED
+
+__all__ = ["speckles", "SPEC"]
+
+_INVALID = -16  # filterSpeckles' newVal: what it writes, and the value it treats as invalid
+
+
+def speckles(disp, size: int, spread: float) -> np.ndarray:
+    """Mask (H, W) bool of the valid pixels in regions of at most ``size`` pixels whose
+    neighbours differ by at most ``spread`` px (``disp``: (H, W), NaN = invalid)."""
+    valid = ~np.isnan(disp)
+    fixed = np.where(valid, np.rint(np.nan_to_num(disp) * 16), _INVALID).astype(np.int16)
+    cv2.filterSpeckles(fixed, _INVALID, int(size), int(round(spread * 16)))
+    return valid & (fixed == _INVALID)
+
+
+def apply(state, speckle_size, speckle_range):
+    """The refinement step."""
+    if speckle_size > 0:
+        state.invalidate(speckles(state.disp, speckle_size, speckle_range), MISMATCHED)
+
+
+SPEC = RefinementSpec(
+    name="speckle",
+    summary="remove small connected regions (OpenCV filterSpeckles); their pixels marked mismatched",
+    apply=apply,
+    options={
+        "speckle_size": Option(20, "speckle only: largest region removed", kind="int", lo=0, unit="px"),
+        "speckle_range": Option(
+            2.0, "speckle only: largest step between neighbours of one region", kind="float", lo=0, unit="px"
+        ),
+    },  # fmt: skip
+    order=2,
+)

@@ -1,0 +1,116 @@
+"""Iterative region voting (Mei, Sun, Zhou, Jiao, Wang & Zhang, ICCV Workshops 2011, Sec. 2.4):
+an invalid pixel takes the disparity most of the valid pixels of its support region agree on.
+
+The support region is the cross-based one of :mod:`stereomatch.aggregation.cbca` on the left
+view (arms bounded by ``vote_intensity`` and ``vote_arm``): the union, over p's vertical
+segment, of the horizontal segments. The valid disparities in it, rounded to integers, vote;
+the winner d* fills p when there are at least ``vote_min`` votes and d* has more than
+``vote_ratio`` of them. ``vote_iterations`` passes, each reading the previous pass's map (so
+the result does not depend on the order pixels are visited); filled pixels vote in the next
+pass. Pixels left invalid keep their label for ``fill``.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from ..aggregation.cbca import arms
+from ..spec import Option, RefinementSpec
+from . import VALID
+
+__all__ = ["vote", "vote_reference", "SPEC"]
+
+
+@numba.njit(cache=True, parallel=True, nogil=True)
+def _vote_pass(disp, a, ndisp, min_votes, ratio):  # pragma: no cover - compiled
+    h, w = disp.shape
+    out = disp.copy()
+    for y in numba.prange(h):
+        hist = np.zeros(ndisp, np.int32)
+        for x in range(w):
+            if not np.isnan(disp[y, x]):
+                continue
+            hist[:] = 0
+            total = 0
+            for qy in range(y - a[2, y, x], y + a[3, y, x] + 1):
+                for qx in range(x - a[0, qy, x], x + a[1, qy, x] + 1):
+                    v = disp[qy, qx]
+                    if not np.isnan(v):
+                        k = min(max(int(np.rint(v)), 0), ndisp - 1)
+                        hist[k] += 1
+                        total += 1
+            if total < min_votes:
+                continue
+            best = 0
+            for k in range(1, ndisp):
+                if hist[k] > hist[best]:
+                    best = k
+            if hist[best] > ratio * total:
+                out[y, x] = best
+    return out
+
+
+def vote(disp, view, ndisp: int, intensity=20.0, arm=17, min_votes=20, ratio=0.4, iterations=5) -> np.ndarray:
+    """Invalid (NaN) pixels of ``disp`` (H, W) filled by region voting on the (H, W) or
+    (C, H, W) ``view``; (H, W) float32 (see the module docstring)."""
+    a = arms(view, intensity, arm)
+    out = np.ascontiguousarray(disp, np.float32)
+    for _ in range(iterations):
+        nxt = _vote_pass(out, a, int(ndisp), int(min_votes), float(ratio))
+        if np.array_equal(nxt, out, equal_nan=True):
+            break
+        out = nxt
+    return out
+
+
+def vote_reference(disp, view, ndisp: int, intensity=20.0, arm=17, min_votes=20, ratio=0.4, iterations=5):
+    """:func:`vote` in plain numpy, pixel by pixel (small inputs)."""
+    from ..aggregation.cbca import arms_reference
+
+    a = arms_reference(view, intensity, arm)
+    cur = np.asarray(disp, np.float32).copy()
+    h, w = cur.shape
+    for _ in range(iterations):
+        nxt = cur.copy()
+        for y, x in zip(*np.nonzero(np.isnan(cur))):
+            vals = [cur[qy, qx] for qy in range(y - a[2, y, x], y + a[3, y, x] + 1)
+                    for qx in range(x - a[0, qy, x], x + a[1, qy, x] + 1) if not np.isnan(cur[qy, qx])]  # fmt: skip
+            if len(vals) < min_votes:
+                continue
+            counts = np.bincount(np.clip(np.rint(vals).astype(int), 0, ndisp - 1), minlength=ndisp)
+            if counts.max() > ratio * len(vals):
+                nxt[y, x] = np.argmax(counts)
+        cur = nxt
+    return cur
+
+
+def apply(state, vote_intensity, vote_arm, vote_min, vote_ratio, vote_iterations):
+    """The refinement step."""
+    state.disp = vote(state.disp, state.left, state.ndisp, vote_intensity, vote_arm, vote_min, vote_ratio,
+                      vote_iterations)  # fmt: skip
+    state.labels[~np.isnan(state.disp)] = VALID
+
+
+SPEC = RefinementSpec(
+    name="vote",
+    summary="iterative region voting (Mei et al. 2011): invalid pixels take their support region's majority",
+    apply=apply,
+    options={
+        "vote_intensity": Option(
+            20.0,
+            "vote only: largest intensity difference inside an arm",
+            kind="float",
+            lo=0,
+            lo_open=True,
+            unit="grey levels",
+        ),
+        "vote_arm": Option(17, "vote only: longest arm of the support region", kind="int", lo=1, unit="px"),
+        "vote_min": Option(20, "vote only: fewest votes that decide", kind="int", lo=1),
+        "vote_ratio": Option(
+            0.4, "vote only: share of the votes the winner needs (exclusive)", kind="float", lo=0, hi=1
+        ),
+        "vote_iterations": Option(5, "vote only: passes", kind="int", lo=1, hi=20),
+    },  # fmt: skip
+    order=3,
+)

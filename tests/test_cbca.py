@@ -1,0 +1,94 @@
+"""Cross-based cost aggregation: the crosses against a brute-force flood, the aggregation against
+the region listed pixel by pixel, and the step through every method."""
+
+import numpy as np
+import pytest
+
+from stereomatch import match
+from stereomatch.aggregation.cbca import aggregate_reference, aggregate_slice, arms, arms_reference
+from stereomatch.registry import bind_cost, check_options
+
+
+def _flood_arms(img, tau, limit):
+    """Brute force: from every pixel, step outwards in each of the four directions while the
+    pixel stepped onto is inside the image, within ``limit`` and closer than ``tau`` in every
+    channel to the start."""
+    img = img[None] if img.ndim == 2 else img
+    _, h, w = img.shape
+    out = np.zeros((4, h, w), int)
+    for y in range(h):
+        for x in range(w):
+            for a, (dy, dx) in enumerate(((0, -1), (0, 1), (-1, 0), (1, 0))):
+                n = 0
+                while n < limit:
+                    qy, qx = y + (n + 1) * dy, x + (n + 1) * dx
+                    if not (0 <= qy < h and 0 <= qx < w):
+                        break
+                    if max(abs(float(img[c, qy, qx]) - float(img[c, y, x])) for c in range(img.shape[0])) >= tau:
+                        break
+                    n += 1
+                out[a, y, x] = n
+    return out
+
+
+@pytest.mark.parametrize("channels", [1, 3])
+def test_crosses_match_a_brute_force_flood(channels):
+    rng = np.random.default_rng(channels)
+    img = rng.integers(0, 6, (channels, 12, 15)).astype(np.float32) * 10  # flat patches and edges
+    img = img[0] if channels == 1 else img
+    for tau, limit in ((15.0, 4), (25.0, 17), (5.0, 1)):
+        expected = _flood_arms(img, tau, limit)
+        np.testing.assert_array_equal(arms(img, tau, limit), expected)
+        np.testing.assert_array_equal(arms_reference(img, tau, limit), expected)
+
+
+def test_aggregation_matches_the_region_listed_pixel_by_pixel():
+    rng = np.random.default_rng(7)
+    left = rng.integers(0, 4, (11, 13)).astype(np.float32) * 30
+    right = rng.integers(0, 4, (11, 13)).astype(np.float32) * 30
+    al, ar = arms(left, 40.0, 4), arms(right, 40.0, 4)
+    c = rng.uniform(0, 1, (11, 13)).astype(np.float32)
+    for d in (0, 3):
+        for iterations in (1, 2, 3):
+            np.testing.assert_allclose(aggregate_slice(c, al, ar, d, iterations),
+                                       aggregate_reference(c, al, ar, d, iterations), rtol=1e-6, atol=1e-6)  # fmt: skip
+
+
+def test_aggregation_stays_inside_a_colour_edge():
+    img = np.zeros((10, 20), np.float32)
+    img[:, 10:] = 200
+    c = np.where(img > 0, 0.0, 1.0).astype(np.float32)
+    a = arms(img, 20.0, 17)
+    out = aggregate_slice(c, a, a, 0, 2)
+    np.testing.assert_array_equal(out, c)  # no support crosses the edge
+    flat = np.full((10, 20), 0.25, np.float32)
+    np.testing.assert_allclose(aggregate_slice(flat, a, a, 4, 3), flat, rtol=1e-6)
+
+
+def test_any_method_takes_the_step():
+    rng = np.random.default_rng(0)
+    right = rng.uniform(0, 255, (40, 60))
+    left = np.roll(right, 4, axis=1)
+    for method, cost in (("bm", "sad"), ("sgm", "census"), ("bp", "ncc"), ("bmdp", "mse")):
+        d = match(left, right, method=method, cost=cost, ndisp=8, aggregation="cbca")
+        assert np.median(d[:, 10:]) == pytest.approx(4, abs=0.5), method
+    bound = bind_cost("census", check_options("sgm", {"aggregation": "cbca"}))
+    assert bound.aggregation.spec.name == "cbca" and not bound.integer
+
+
+@pytest.mark.parametrize(
+    "opts, message",
+    [
+        ({"aggregation": "cbca", "cbca_arm": 0}, "options.sgm.cbca_arm=0: must be int >= 1"),
+        ({"aggregation": "cbca", "cbca_arm": -3}, "options.sgm.cbca_arm=-3"),
+        ({"aggregation": "cbca", "cbca_arm": 80}, "options.sgm.cbca_arm=80: arm longer than the 40x30 image"),
+        ({"aggregation": "cbca", "cbca_intensity": 0.0}, "options.sgm.cbca_intensity=0.0"),
+        ({"aggregation": "boxes"}, "options.sgm.aggregation='boxes'"),
+        ({"adcensus_lambda_ad": 0.0}, "options.sgm.adcensus_lambda_ad=0.0"),
+        ({"adcensus_lambda_census": -1.0}, "options.sgm.adcensus_lambda_census=-1.0"),
+    ],
+)
+def test_bad_aggregation_options_name_the_option(opts, message):
+    img = np.random.default_rng(0).uniform(0, 255, (30, 40))
+    with pytest.raises(ValueError, match=message):
+        match(img, img, method="sgm", cost="adcensus", ndisp=4, **opts)
