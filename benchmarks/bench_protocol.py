@@ -57,7 +57,20 @@ BEYOND = [
     ("bp", "adcensus"),
     ("mgm", "census"),
     ("mgm", "adcensus"),
+    ("sgm+cbca", "census"),
+    ("bm+cbca", "census"),
 ]
+#: Combinations with a step held fixed, labelled ``<method>+<variant>-<cost>``: the step's own
+#: knobs keep their defaults, the method's are tuned as for the plain method.
+VARIANTS = {"cbca": {"aggregation": "cbca"}}
+
+
+def method_of(label: str) -> tuple[str, dict]:
+    """``"sgm+cbca"`` -> ("sgm", {"aggregation": "cbca"}); a plain method name -> (name, {})."""
+    method, _, variant = label.partition("+")
+    return method, dict(VARIANTS[variant]) if variant else {}
+
+
 PEERS = {"opencv_sgbm": ("opencv_sgbm", "native", {"mode": "sgbm"})}
 PANDORA = {"pandora-census5-sgm": "census_sgm", "pandora-full": "full"}
 
@@ -113,17 +126,18 @@ def run_split(doc, name, combos, pandora_python, cache_dir, peers=True, reuse=No
     records, chosen, objective = [], {}, {}
     for m, c in combos:
         t0 = time.perf_counter()
+        method, fixed = method_of(m)
         if reuse is not None:  # another combination's tune-side choice (still never the test side's)
             values = dict(reuse[f"{reuse['_from']}-{c}"])
             if "paths" in values:  # MGM takes at most 8 directions
                 values["paths"] = min(values["paths"], 8)
-            r = tuning.TuneResult(m, c, {}, {}, values, [], [], float("nan"), float("nan"), 0)
+            r = tuning.TuneResult(method, c, {}, {}, values, [], [], float("nan"), float("nan"), 0)
         else:
-            r = tuning.tune(m, c, tune_scenes, folds="none", cache=cache_dir / f"{name}.jsonl",
+            r = tuning.tune(method, c, tune_scenes, folds="none", cache=cache_dir / f"{name}.jsonl", fixed=fixed,
                             progress=_progress(f"{m}-{c}"))  # fmt: skip
-        chosen[f"{m}-{c}"], objective[f"{m}-{c}"] = r.chosen, r.objective_chosen
+        chosen[f"{m}-{c}"], objective[f"{m}-{c}"] = {**fixed, **r.chosen}, r.objective_chosen
         for s in test_scenes:
-            d, sec = timed_match(s.left, s.right, method=m, cost=c, ndisp=s.ndisp, **r.chosen)
+            d, sec = timed_match(s.left, s.right, method=method, cost=c, ndisp=s.ndisp, **fixed, **r.chosen)
             records.append(record(f"{m}-{c}", s, d, sec))
         mean = np.mean([x["bad2"] for x in records if x["label"] == f"{m}-{c}"])
         print(f"  {m}-{c}: chosen {r.chosen} (tune {r.objective_chosen:.2f} %), test {mean:.2f} % "
@@ -163,7 +177,9 @@ def choose_defaults(doc, names, combos, cache_dir, out):
                 (cache_dir / f".merged-{name}").touch()
     chosen = {}
     for m, c in combos:
-        r = tuning.tune(m, c, scenes, folds="none", cache=cache, progress=_progress(f"{m}-{c} (all)"))
+        method, fixed = method_of(m)
+        r = tuning.tune(method, c, scenes, folds="none", cache=cache, fixed=fixed,
+                        progress=_progress(f"{m}-{c} (all)"))  # fmt: skip
         chosen[f"{m}-{c}"] = dict(chosen=r.chosen, objective=r.objective_chosen, start=r.start)
         print(f"  {m}-{c}: chosen on all {len(scenes)} scenes {r.chosen} ({r.objective_chosen:.2f} %, in-sample)",
               flush=True)  # fmt: skip
@@ -193,7 +209,8 @@ def main(argv=None):
     ap.add_argument(
         "--merge",
         action="store_true",
-        help="add the --only combinations to an existing --out file (no peers; marked as a later run)",
+        help="add the --only combinations to an existing --out file, replacing their earlier records (no peers; "
+        "marked as a later run)",
     )
     ap.add_argument(
         "--defaults",
@@ -205,6 +222,9 @@ def main(argv=None):
     for name in args.splits:
         protocol.split(doc, name)  # every split checked before any work
     combos = [tuple(x.split("-")) for x in args.only.split(",") if x] or PAPER + BEYOND
+    for m, _ in combos:
+        if m.partition("+")[2] and m.partition("+")[2] not in VARIANTS:
+            ap.error(f"unknown variant in {m!r}; variants: {sorted(VARIANTS)}")
     pandora = (
         None if args.no_pandora or args.defaults or args.merge or args.retime else ensure_pandora(args.pandora_venv)
     )
@@ -223,18 +243,20 @@ def main(argv=None):
                 if r["label"] in labels:
                     m, c = r["label"].split("-")
                     s = scenes[r["scene"]]
-                    _, r["seconds"] = timed_match(s.left, s.right, method=m, cost=c, ndisp=s.ndisp,
+                    _, r["seconds"] = timed_match(s.left, s.right, method=method_of(m)[0], cost=c, ndisp=s.ndisp,
                                                   **split["chosen"][r["label"]])  # fmt: skip
                     r["retimed"] = True
             print(f"  {split['name']}: re-timed {sorted(labels)}", flush=True)
         with io.atomic_write(args.out, "w") as fh:
             json.dump(result, fh, indent=1, default=list)
         return None
-    if args.merge:  # combinations added after the main run: their records say so
+    if args.merge:  # combinations added (or run again) after the main run: their records say so
         result = json.loads(args.out.read_text())
+        labels = {f"{m}-{c}" for m, c in combos}
         for split in result["splits"]:
             if split["name"] not in args.splits:
                 continue
+            split["records"] = [r for r in split["records"] if r["label"] not in labels]  # replaced, not doubled
             reuse = dict(split["chosen"], _from=args.reuse_chosen) if args.reuse_chosen else None
             extra = run_split(doc, split["name"], combos, None, cache_dir, peers=False, reuse=reuse)
             for r in extra["records"]:

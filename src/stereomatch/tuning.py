@@ -21,8 +21,8 @@
 
 Every (values, scene) evaluation is computed once and cached, so the folds share their work;
 with ``cache`` the evaluations are also appended to a file as they finish, and a later run with
-the same file resumes from them (a key holds the method, cost, fixed options, values and a
-digest of the scene's arrays). ``progress`` is called after every new evaluation with the
+the same file resumes from them (a key holds the method, cost, every other option's resolved
+value — the defaults included — the values and a digest of the scene's arrays). ``progress`` is called after every new evaluation with the
 evaluations done, an upper bound of those planned, and the seconds elapsed.
 """
 
@@ -126,7 +126,10 @@ class _Cache:
     def __init__(self, path, method, cost, fixed):
         import json
 
-        self.path, self.tag, self.mem = path, json.dumps([method, cost, sorted(fixed.items())], default=list), {}
+        # the tag holds every option's resolved value, the defaults included: an evaluation
+        # cached before a default changed (a refinement step added) is not taken for a new one
+        resolved = check_options(method, fixed, cost=cost)
+        self.path, self.tag, self.mem = path, json.dumps([method, cost, sorted(resolved.items())], default=list), {}
         self.new = 0
         if path is not None and Path(path).is_file():
             for line in Path(path).read_text().splitlines():
