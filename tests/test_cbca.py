@@ -92,3 +92,26 @@ def test_bad_aggregation_options_name_the_option(opts, message):
     img = np.random.default_rng(0).uniform(0, 255, (30, 40))
     with pytest.raises(ValueError, match=message):
         match(img, img, method="sgm", cost="adcensus", ndisp=4, **opts)
+
+
+def test_cross_based_local_stereo_keeps_weak_texture_apart_from_edges():
+    """On the generated low-texture scene, crosses that stop at colour edges and grow long
+    inside flat regions do far better than BM's square window of the same cost."""
+    from helpers import scores
+
+    _, bm = scores("lowtexture", "bm", "census")
+    _, cross = scores("lowtexture", "cross", "census")
+    assert cross["bad1_nonocc"] < 1 < 10 < bm["bad1_nonocc"]
+    _, slanted = scores("slanted", "cross", "census")
+    assert slanted["bad1_nonocc"] < 3 and slanted["density_all"] == 100
+    assert check_options("cross", {})["aggregation"] == "cbca"
+
+
+def test_the_budget_check_counts_the_aggregation_step():
+    img = np.random.default_rng(0).uniform(0, 255, (30, 40))
+    from stereomatch.methods.sgm import memory_needed
+
+    volume = memory_needed(30, 40, 4, 4)
+    match(img, img, method="sgm", cost="census", ndisp=4, memory_budget=volume + 10)
+    with pytest.raises(MemoryError, match="sgm on 40x30 with ndisp 4 needs"):
+        match(img, img, method="sgm", cost="census", ndisp=4, memory_budget=volume + 10, aggregation="cbca")

@@ -147,3 +147,14 @@ def test_match_list_option(scene_dir, tmp_path):
     )
     assert rc == 0 and io.read_pfm(out).shape == (180, 240)
     assert cli._parse_value("3,9,15") == (3, 9, 15) and cli._parse_value("0.5") == 0.5
+
+
+def test_version_has_one_source(capsys):
+    from importlib.metadata import version
+
+    import stereomatch
+
+    assert stereomatch.__version__ == version("stereomatch")
+    with pytest.raises(SystemExit):
+        cli.main(["--version"])
+    assert capsys.readouterr().out.strip() == f"stereomatch {version('stereomatch')}"

@@ -4,12 +4,18 @@ Public entry point: :func:`stereomatch.match` with ``method`` in :data:`METHODS`
 :data:`COSTS` (both discovered from the ``stereomatch.methods`` / ``stereomatch.costs``
 entry points, :mod:`stereomatch.registry`). Submodules: ``io`` (file formats), ``datasets``
 (scene sources), ``preprocess``, ``metrics``, ``costs`` (one module per cost and the shared
-cost-volume code), ``methods`` (one module per method), ``spec`` (what a plugin declares).
+cost-volume code), ``methods`` (one module per method), ``aggregation`` and ``refinement`` (the
+steps every method can take), ``spec`` (what a plugin declares).
 """
+
+from importlib.metadata import PackageNotFoundError, version
 
 from .registry import match, method_options
 
-__version__ = "0.1.0"
+try:  # one source: pyproject.toml's version, as installed
+    __version__ = version("stereomatch")
+except PackageNotFoundError:  # a source tree on sys.path without an install
+    __version__ = "0+unknown"
 __all__ = ["match", "METHODS", "COSTS", "PAPER_METHODS", "PAPER_COSTS", "method_options", "__version__"]
 
 

@@ -22,8 +22,9 @@
 Every (values, scene) evaluation is computed once and cached, so the folds share their work;
 with ``cache`` the evaluations are also appended to a file as they finish, and a later run with
 the same file resumes from them (a key holds the method, cost, every other option's resolved
-value — the defaults included — the values and a digest of the scene's arrays). ``progress`` is called after every new evaluation with the
-evaluations done, an upper bound of those planned, and the seconds elapsed.
+value — the defaults included — the values and a digest of the scene's arrays). ``progress``
+is called after every new evaluation with the evaluations done, an upper bound of those
+planned, and the seconds elapsed.
 """
 
 from __future__ import annotations

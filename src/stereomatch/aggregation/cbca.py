@@ -92,28 +92,36 @@ def arms_reference(view, intensity: float, limit: int) -> np.ndarray:
 
 
 @numba.njit(cache=True, parallel=True, nogil=True)
-def _aggregate(c, al, ar, d, vertical_first):  # pragma: no cover - compiled
+def _column_sums(a, out):  # pragma: no cover - compiled
+    """out[y, x] = sum of a[:y, x] (float64), bands of 64 columns in parallel, rows in order."""
+    h, w = a.shape
+    nb = (w + 63) // 64
+    for b in numba.prange(nb):
+        x0, x1 = b * 64, min(w, b * 64 + 64)
+        for x in range(x0, x1):
+            out[0, x] = 0.0
+        for y in range(h):
+            for x in range(x0, x1):
+                out[y + 1, x] = out[y, x] + a[y, x]
+
+
+@numba.njit(cache=True, parallel=True, nogil=True)
+def _aggregate(c, al, ar, d, vertical_first, first, count, pre, pren, out):  # pragma: no cover - compiled
     h, w = c.shape
-    first = np.empty((h, w), np.float64)
-    count = np.empty((h, w), np.int32)
-    out = np.empty((h, w), np.float32)
     # pass 1: each pixel q's own segment (horizontal, or vertical with vertical_first)
     if not vertical_first:
         for y in numba.prange(h):
-            pre = np.zeros(w + 1, np.float64)
+            row = np.zeros(w + 1, np.float64)
             for x in range(w):
-                pre[x + 1] = pre[x] + c[y, x]
+                row[x + 1] = row[x] + c[y, x]
             for x in range(w):
                 xr = max(x - d, 0)
                 lo = min(al[0, y, x], ar[0, y, xr])
                 hi = min(al[1, y, x], ar[1, y, xr])
-                first[y, x] = pre[x + hi + 1] - pre[x - lo]
+                first[y, x] = row[x + hi + 1] - row[x - lo]
                 count[y, x] = lo + hi + 1
     else:
-        pre = np.zeros((h + 1, w), np.float64)
-        for y in range(h):
-            for x in range(w):
-                pre[y + 1, x] = pre[y, x] + c[y, x]
+        _column_sums(c, pre)
         for y in numba.prange(h):
             for x in range(w):
                 xr = max(x - d, 0)
@@ -123,12 +131,8 @@ def _aggregate(c, al, ar, d, vertical_first):  # pragma: no cover - compiled
                 count[y, x] = lo + hi + 1
     # pass 2: the sums of pass 1 over p's segment in the other direction, then the mean
     if not vertical_first:
-        pre = np.zeros((h + 1, w), np.float64)
-        pren = np.zeros((h + 1, w), np.int64)
-        for y in range(h):
-            for x in range(w):
-                pre[y + 1, x] = pre[y, x] + first[y, x]
-                pren[y + 1, x] = pren[y, x] + count[y, x]
+        _column_sums(first, pre)
+        _column_sums(count, pren)
         for y in numba.prange(h):
             for x in range(w):
                 xr = max(x - d, 0)
@@ -147,16 +151,31 @@ def _aggregate(c, al, ar, d, vertical_first):  # pragma: no cover - compiled
                 lo = min(al[0, y, x], ar[0, y, xr])
                 hi = min(al[1, y, x], ar[1, y, xr])
                 out[y, x] = (pre1[x + hi + 1] - pre1[x - lo]) / (pren1[x + hi + 1] - pren1[x - lo])
-    return out
 
 
-def aggregate_slice(c, arms_left, arms_right, d: int, iterations: int = 1) -> np.ndarray:
+class _Workspace:
+    """The buffers of one image size, allocated once and reused for every slice (fresh ones
+    per slice cost more in page faults than the sums themselves)."""
+
+    def __init__(self, h: int, w: int):
+        self.first = np.empty((h, w), np.float64)
+        self.count = np.empty((h, w), np.int32)
+        self.pre = np.empty((h + 1, w), np.float64)
+        self.pren = np.empty((h + 1, w), np.float64)
+        self.out = (np.empty((h, w), np.float32), np.empty((h, w), np.float32))
+
+
+def aggregate_slice(c, arms_left, arms_right, d: int, iterations: int = 1, work: _Workspace | None = None):
     """One slice C_d (H, W) aggregated over the combined crosses: (H, W) float32, the cost's
-    units. ``arms_left``/``arms_right``: :func:`arms` of the two views."""
-    out = np.ascontiguousarray(c, np.float32)
+    units. ``arms_left``/``arms_right``: :func:`arms` of the two views. With ``work`` the
+    result lives in its buffers (overwritten by the next call)."""
+    work = work or _Workspace(*c.shape)
+    cur = np.ascontiguousarray(c, np.float32)
     for i in range(iterations):
-        out = _aggregate(out, arms_left, arms_right, int(d), i % 2 == 1)
-    return out
+        out = work.out[i % 2]
+        _aggregate(cur, arms_left, arms_right, int(d), i % 2 == 1, work.first, work.count, work.pre, work.pren, out)
+        cur = out
+    return cur
 
 
 def aggregate_reference(c, arms_left, arms_right, d: int, iterations: int = 1) -> np.ndarray:
@@ -189,9 +208,10 @@ def prepare(left, right, cbca_intensity=20.0, cbca_arm=17, cbca_iterations=2):
     """The aggregation of :class:`~stereomatch.spec.AggregationSpec`: arms of both views once,
     then ``aggregate(d, C_d)`` per slice."""
     al, ar = arms(left, cbca_intensity, cbca_arm), arms(right, cbca_intensity, cbca_arm)
+    work = _Workspace(*al.shape[1:])
 
     def aggregate(d, c):
-        return aggregate_slice(c, al, ar, d, cbca_iterations)
+        return aggregate_slice(c, al, ar, d, cbca_iterations, work)
 
     return aggregate
 

@@ -192,11 +192,15 @@ def check_penalties(values, prefix) -> None:
         raise OptionError(f"{prefix}.p2_rel={r2!r}: must be >= p1_rel={r1!r}")
 
 
-def budgeted(method: str, shape, ndisp: int, need: int, memory_budget, volume, want_right: bool, subpixel: bool):
-    """A semi-global method's whole run: the budget check for ``need`` bytes before any work,
-    then ``volume()`` (the aggregated S and its scale), then :func:`finish`."""
+def budgeted(method: str, shape, ndisp: int, need: int, memory_budget, volume, want_right: bool, subpixel: bool,
+             cost=None):  # fmt: skip
+    """A semi-global method's whole run: the budget check for ``need`` bytes (plus what the
+    cost's aggregation step holds) before any work, then ``volume()`` (the aggregated S and its
+    scale), then :func:`finish`."""
     from ..memory import check_budget
 
+    if cost is not None and cost.aggregation is not None:
+        need += cost.aggregation.spec.memory(*shape)
     check_budget(method, shape, ndisp, need, memory_budget)
     S, _ = volume()
     return finish(S, want_right, subpixel)

@@ -217,7 +217,7 @@ def _match(left, right, want_right, *, cost, ndisp, paths, P1, P2, p1_rel, p2_re
                     lambda: sgm_volume(left, right, cost=cost, ndisp=ndisp, paths=paths, P1=P1, P2=P2, p1_rel=p1_rel,
                                        p2_rel=p2_rel, p2_adapt=p2_adapt, p2_gamma=p2_gamma, window=window,
                                        reference=reference),
-                    want_right, subpixel)  # fmt: skip
+                    want_right, subpixel, cost)  # fmt: skip
 
 
 def match_sgm_both(left, right, **kw):
