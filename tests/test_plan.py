@@ -1,5 +1,6 @@
 """stereomatch plan: maps and time from the resource model, before anything runs."""
 
+import re
 from pathlib import Path
 
 import pytest
@@ -78,3 +79,28 @@ def test_cli_plan_validates_like_the_workflow(tmp_path, capsys, text, message):
                      "--base", str(SCHEMA.parents[2] / "config" / "config.yaml")]) == 2  # fmt: skip
     err = capsys.readouterr().err
     assert message in err and "Traceback" not in err, err
+
+
+@pytest.mark.parametrize(
+    "method, opts, message",
+    [
+        ("sgm", {"aggregation": "cbca", "cbca_arm": 0}, r"options.sgm.cbca_arm=0: must be int >= 1"),
+        ("bm", {"aggregation": "cbca", "cbca_arm": 500},
+         r"options.bm \(scene synthetic/slanted\).cbca_arm=500: arm longer than the 200x100 image"),
+        ("sgm", {"adcensus_lambda_census": 0.0}, r"options.sgm.adcensus_lambda_census=0.0"),
+        ("bp", {"refine": ["lr_check", "smoothing"]}, r"options.bp.refine=\['lr_check', 'smoothing'\]: unknown step"),
+        ("mgm", {"paths": 16}, r"options.mgm.paths=16"),
+    ],
+)  # fmt: skip
+def test_bad_step_options_stop_the_config_before_any_job(method, opts, message, tmp_path, capsys):
+    """The config check (the workflow's and `stereomatch plan`'s) names the option in one line."""
+    cfg = {"scenes": [{"dataset": "synthetic", "scene": "slanted"}], "synthetic": {"width": 200, "height": 100,
+           "ndisp": 40}, "methods": [method], "costs": ["census"], "options": {method: opts}}  # fmt: skip
+    with pytest.raises(ValueError, match=message) as err:
+        pipeline_config.check(cfg, SCHEMA)
+    assert "\n" not in str(err.value)
+    import yaml
+
+    (tmp_path / "c.yaml").write_text(yaml.safe_dump(cfg))
+    assert cli.main(["plan", "--configfile", str(tmp_path / "c.yaml"), "--base", "none", "--schema", str(SCHEMA)]) != 0
+    assert re.search(message, capsys.readouterr().err)
