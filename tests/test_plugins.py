@@ -209,3 +209,22 @@ def test_plugin_cannot_take_a_builtin_name(tmp_path, monkeypatch):
         assert "bm" in registry.PAPER_METHODS
     finally:
         registry._reload()
+
+
+def test_plugin_refinement_step_is_registered_and_runs(plugin_path):
+    from stereomatch.refinement import MISMATCHED, RefineState, run
+
+    assert "erode" in registry.refinement_specs()
+    d = np.full((9, 9), 3.0, np.float32)
+    d[4, 4] = np.nan
+    state = RefineState.start(d, None, None, None, 8, None)
+    run(state, ["erode"], {"erode_width": 1})
+    assert np.isnan(state.disp[3:6, 3:6]).all() and np.count_nonzero(np.isnan(state.disp)) == 9
+    assert (state.labels[3:6, 3:6] > 0).all() and state.labels[3, 3] == MISMATCHED
+    rng = np.random.default_rng(0)
+    right = rng.uniform(0, 255, (40, 80))
+    left = np.roll(right, 5, axis=1)
+    out = registry.match(left, right, method="bm", cost="sad", ndisp=12, refine=["lr_check", "erode", "fill"])
+    assert not np.isnan(out).any() and np.mean(out[:, 20:] == 5) > 0.95
+    with pytest.raises(ValueError, match="options.bm.erode_width=-1"):
+        registry.match(left, right, method="bm", cost="sad", ndisp=12, refine=["erode"], erode_width=-1)

@@ -144,36 +144,31 @@ def __getattr__(name: str):
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
+def _lookup(table: dict, kind: str, name: str):
+    try:
+        return table[name]
+    except KeyError:
+        raise KeyError(f"unknown {kind} {name!r}; choose from {list(table)}") from None
+
+
 def method_spec(method: str) -> MethodSpec:
     """The spec of a registered method (``KeyError`` naming the choices otherwise)."""
-    try:
-        return _methods()[method]
-    except KeyError:
-        raise KeyError(f"unknown method {method!r}; choose from {list(_methods())}") from None
+    return _lookup(_methods(), "method", method)
 
 
 def cost_spec(cost: str) -> CostSpec:
     """The spec of a registered cost (``KeyError`` naming the choices otherwise)."""
-    try:
-        return _costs()[cost]
-    except KeyError:
-        raise KeyError(f"unknown cost {cost!r}; choose from {list(_costs())}") from None
+    return _lookup(_costs(), "cost", cost)
 
 
 def aggregation_spec(name: str) -> AggregationSpec:
     """The spec of a registered aggregation step (``KeyError`` naming the choices otherwise)."""
-    try:
-        return _aggregations()[name]
-    except KeyError:
-        raise KeyError(f"unknown aggregation step {name!r}; choose from {list(_aggregations())}") from None
+    return _lookup(_aggregations(), "aggregation step", name)
 
 
 def refinement_spec(name: str) -> RefinementSpec:
     """The spec of a registered refinement step (``KeyError`` naming the choices otherwise)."""
-    try:
-        return _refinements()[name]
-    except KeyError:
-        raise KeyError(f"unknown refinement step {name!r}; choose from {list(_refinements())}") from None
+    return _lookup(_refinements(), "refinement step", name)
 
 
 def aggregation_specs() -> dict[str, AggregationSpec]:
