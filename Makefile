@@ -5,7 +5,7 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 CORES ?= 2
 
-.PHONY: setup run test lint bench bench-peers bench-pipeline bench-bp bench-protocol bench-paper test-slurm lock clean docs package
+.PHONY: setup run test lint bench bench-peers bench-pipeline bench-bp bench-strongest bench-protocol bench-paper test-slurm lock clean docs package
 
 setup: $(VENV)/.installed
 
@@ -44,6 +44,10 @@ bench-pipeline: setup
 # BP's peak memory at 1.5 MP, its speed beside cv2.StereoSGBM, and its time from Q to 2x size.
 bench-bp: setup
 	$(BIN)/python benchmarks/bench_bp.py
+
+# The strongest combinations beside cv2.StereoSGBM (Motorcycle) and their peak memory at 1.5 MP.
+bench-strongest: setup
+	$(BIN)/python benchmarks/bench_strongest.py
 
 # A real single-node SLURM cluster (root; installs slurm-wlm and munge when missing), a tiny
 # config through profiles/slurm, then the daemons it started are stopped. Not part of `make test`.
