@@ -58,7 +58,7 @@ BEYOND = [
     ("mgm", "census"),
     ("mgm", "adcensus"),
     ("sgm+cbca", "census"),
-    ("cross", "census"),
+    ("crossbased", "census"),
 ]
 #: Combinations with a step held fixed, labelled ``<method>+<variant>-<cost>``: the step's own
 #: knobs keep their defaults, the method's are tuned as for the plain method.

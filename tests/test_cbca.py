@@ -100,11 +100,11 @@ def test_cross_based_local_stereo_keeps_weak_texture_apart_from_edges():
     from helpers import scores
 
     _, bm = scores("lowtexture", "bm", "census")
-    _, cross = scores("lowtexture", "cross", "census")
+    _, cross = scores("lowtexture", "crossbased", "census")
     assert cross["bad1_nonocc"] < 1 < 10 < bm["bad1_nonocc"]
-    _, slanted = scores("slanted", "cross", "census")
+    _, slanted = scores("slanted", "crossbased", "census")
     assert slanted["bad1_nonocc"] < 3 and slanted["density_all"] == 100
-    assert check_options("cross", {})["aggregation"] == "cbca"
+    assert check_options("crossbased", {})["aggregation"] == "cbca"
 
 
 def test_the_budget_check_counts_the_aggregation_step():

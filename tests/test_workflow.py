@@ -121,13 +121,13 @@ def test_dry_run_extended_config(tmp_path_factory):
     wd = make_workdir(tmp_path_factory, "extended")
     counts = dry(wd, "--configfile", str(REPO / "config/extended.yaml"))
     n = 8  # the default config's scenes
-    # paper methods x their costs (GF/HOG: no census, no AD-Census), sgm and mgm x 5 costs, the
-    # references x native
+    # paper methods x their costs (GF/HOG: no census, no AD-Census), sgm, mgm and crossbased x 5
+    # costs, the references x native
     assert counts["match_bm"] == 5 * n and counts["match_gf"] == 3 * n and counts["match_sgm"] == 5 * n
-    assert counts["match_mgm"] == 5 * n
+    assert counts["match_mgm"] == 5 * n and counts["match_crossbased"] == 5 * n
     assert counts["match_opencv_sgbm"] == n and counts["match_opencv_bm"] == n
     # one scoring job per scene x method, for all of its costs
-    assert sum(v for k, v in counts.items() if k.startswith("score_")) == n * 10
+    assert sum(v for k, v in counts.items() if k.startswith("score_")) == n * 11
 
 
 def test_dry_run_paper_config_needs_no_network(tmp_path_factory):

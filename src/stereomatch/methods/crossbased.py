@@ -23,7 +23,7 @@ OPTIONS = {
 }  # fmt: skip
 
 
-def match_cross(left, right, *, cost, ndisp, window, subpixel):
+def match_crossbased(left, right, *, cost, ndisp, window, subpixel):
     """Cross-based local disparity; (H, W) float64 inputs, (H, W) float32 output (see
     :func:`stereomatch.match`; the ``aggregation`` option is ``cbca`` by default here)."""
     window = cost.spec.pixel_window if window is None else window
@@ -31,9 +31,9 @@ def match_cross(left, right, *, cost, ndisp, window, subpixel):
 
 
 SPEC = MethodSpec(
-    name="cross",
+    name="crossbased",
     summary="cross-based local stereo (Zhang et al. 2009): pixel cost, CBCA crosses, WTA, SGM's refinement",
-    match=match_cross,
+    match=match_crossbased,
     options=OPTIONS,
     memory=lambda h, w, ndisp: 140 * h * w,  # slices, winners, both views' arms, the sums of one slice
     seconds_per_gd=40.0,
