@@ -58,8 +58,10 @@ BEYOND = [
     ("mgm", "census"),
     ("mgm", "adcensus"),
     ("sgm+cbca", "census"),
-    ("crossbased", "census"),
+    ("bm+cbca", "census"),
 ]
+# crossbased is left out: with its CBCA passes and the mirrored run of its left-right check an
+# evaluation of its tune space takes minutes per split.
 #: Combinations with a step held fixed, labelled ``<method>+<variant>-<cost>``: the step's own
 #: knobs keep their defaults, the method's are tuned as for the plain method.
 VARIANTS = {"cbca": {"aggregation": "cbca"}}
