@@ -137,5 +137,5 @@ SPEC = RefinementSpec(
         )
     },  # fmt: skip
     check=_check,
-    order=3,
+    order=4,
 )

@@ -35,5 +35,5 @@ SPEC = RefinementSpec(
     apply=apply,
     options={"median_size": Option(3, "median only: filter size, 3 or 5", kind="int", lo=3, hi=5, unit="px")},
     check=_check,
-    order=5,
+    order=6,
 )
