@@ -185,6 +185,10 @@ def choose_defaults(doc, names, combos, cache_dir, out):
         chosen[f"{m}-{c}"] = dict(chosen=r.chosen, objective=r.objective_chosen, start=r.start)
         print(f"  {m}-{c}: chosen on all {len(scenes)} scenes {r.chosen} ({r.objective_chosen:.2f} %, in-sample)",
               flush=True)  # fmt: skip
+    if out.exists():  # a run of some combinations keeps the others' earlier choices
+        earlier = json.loads(out.read_text())
+        if earlier.get("scenes") == list(refs):
+            chosen = {**earlier["combos"], **chosen}
     with io.atomic_write(out, "w") as fh:
         json.dump(dict(scenes=list(refs), combos=chosen), fh, indent=1, default=list)
     print(f"wrote {out}")

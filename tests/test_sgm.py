@@ -136,7 +136,8 @@ def test_continuous_costs_do_not_tie_in_the_quantisation(rng):
 
 
 def test_penalties_follow_the_census_window():
-    """The census range is its bits, so P1 and P2 default to 8 and 32 at 5 x 5 and double at 7 x 7."""
+    """The census range is its bits, so P1 and P2 (1/3 and 8/3 of it by default) are 8 and 64 at
+    5 x 5 and double at 7 x 7."""
     p5 = sgm.penalties(_bound("census", census_window=(5, 5)), None, None, None, None)
     p7 = sgm.penalties(_bound("census", census_window=(7, 7)), None, None, None, None)
-    assert p5 == pytest.approx((8.0, 32.0)) and p7 == pytest.approx((16.0, 64.0))
+    assert p5 == pytest.approx((8.0, 64.0), rel=1e-5) and p7 == pytest.approx((16.0, 128.0), rel=1e-5)

@@ -170,7 +170,7 @@ def mgm_volume(left, right, *, cost, ndisp, paths, P1, P2, p1_rel, p2_rel, p2_ad
             continue
         row_major, so, si = scan(dx, dy, *C.shape[:2])
         _path(C, img, L, dx, dy, row_major, so, si, np.int64(q1), np.int64(q2), np.float32(p2_gamma), p2_adapt)
-        S += L.astype(np.uint32, copy=False)
+        np.add(S, L, out=S, casting="unsafe")  # L >= 0; no uint32 copy of the whole volume
     return S, scale
 
 
@@ -203,7 +203,7 @@ SPEC = MethodSpec(
     check=_check,
     memory=memory_needed,
     seconds_per_gd=30.0,
-    post_defaults={"refine": sg.REFINE},
+    post_defaults={"refine": sg.REFINE, "median_size": 5},  # SGM's choice for every cost
     cost_defaults=sg.PENALTIES,
     tune_space={"p2_gamma": (8.0, 16.0, 32.0), "paths": (4, 8), **sg.PENALTY_GRIDS, **sg.REFINE_GRIDS},
     order=11,

@@ -13,8 +13,9 @@ sub-pixel parabola). P1 penalises a one-disparity step and P2 any larger jump; w
 so depth edges at intensity edges are cheap (Hirschmüller's P2 / |ΔI|, bounded). P1 and P2 are
 in the cost's units; None takes ``p1_rel`` / ``p2_rel`` times the cost's declared range (its
 ``value_range``; a census string's is its number of bits), per cost in this module's
-``cost_defaults`` (census 1/3 and 4/3 of the bits: 8 and 32 for a 24-bit string, Hirschmüller's
-values) and, for any other cost, the median of the built-in costs' fractions.
+``cost_defaults`` (the tune grids centre on census 1/3 and 4/3 of the bits, 8 and 32 for a
+24-bit string, Hirschmüller's values; the tuning on the 21 protocol scenes chose P2 twice that
+with the refinement steps) and, for any other cost, the median of the built-in costs' fractions.
 
 Storage. C is quantised to uint16 over the cost's range — an integer cost (census) with an
 integer step chosen so that the sum of the path costs, each at most C_max + P2, fits uint16
@@ -231,12 +232,15 @@ def match_sgm(left, right, **kw):
     return _match(left, right, False, **kw)[0]
 
 
-#: SGM's own per-cost choices (stereomatch.tuning on all 21 protocol scenes, defaults-all.json).
+#: SGM's own per-cost choices, over semiglobal.PENALTIES (which stay the centres of the tune
+#: grids): stereomatch.tuning on all 21 protocol scenes with the refinement steps
+#: (benchmarks/results/defaults-all.json); "*" the medians over the costs.
 _OWN = {
-    "census": {"paths": 16},
-    "sad": {"paths": 16, "p2_gamma": 32.0},
-    "ncc": {"paths": 4, "p2_gamma": 8.0},
-    "adcensus": {"paths": 16, "p2_gamma": 32.0},
+    "census": {"paths": 4, "p2_gamma": 8.0, "p2_rel": 2.666667, "speckle_size": 20, "median_size": 5},
+    "sad": {"paths": 8, "p2_gamma": 32.0, "speckle_size": 20, "median_size": 5},
+    "ncc": {"paths": 4, "p2_gamma": 8.0, "p1_rel": 0.000313, "p2_rel": 0.002344, "speckle_size": 50, "median_size": 5},
+    "adcensus": {"paths": 16, "p2_gamma": 32.0, "p1_rel": 0.208, "speckle_size": 20, "median_size": 5},
+    "*": {"speckle_size": 20, "median_size": 5},
 }
 
 SPEC = MethodSpec(
