@@ -140,6 +140,9 @@ def main(argv=None):
         "",
         "### Peak memory at 1482 x 1000, ndisp 140 (the Motorcycle upsampled 2x), a fresh process each",
         "",
+        "Peak RSS: the process's VmHWM, the interpreter and libraries (about 0.2 GiB) included. Memory model: the "
+        "bytes the method's budget check asks for (its `memory` plus the aggregation step's), volumes and maps only.",
+        "",
         "| combination | peak RSS (GiB) | memory model (GiB) |",
         "|---|---|---|",
     ]
