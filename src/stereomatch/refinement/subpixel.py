@@ -1,6 +1,6 @@
 """Sub-pixel refinement of integer disparities: the vertex of the parabola through the cost at
-d - 1, d, d + 1 (the cost the method used, its slices taken over a ``subpixel_window`` box and
-the configured aggregation step).
+d - 1, d, d + 1 (the cost the method used, on the gray views, its slices taken over a
+``subpixel_window`` box and the configured aggregation step).
 
 For methods that give integer disparities (the semi-global methods refine from their own
 aggregated costs: their ``subpixel`` option). Pixels whose disparity is not an integer, at the
