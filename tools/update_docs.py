@@ -38,6 +38,8 @@ BEYOND = (
     "mgm-census",
     "sgm-adcensus",
     "mgm-adcensus",
+    "sgm+cbca-census",
+    "bm+cbca-census",
     "bp-census",
     "bp-adcensus",
     "bmdp-census",
