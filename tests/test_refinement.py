@@ -169,6 +169,7 @@ def test_paper_methods_refine_nothing_by_default_and_semi_global_ones_do():
         ({"refine": ["median"], "median_size": 4}, "options.sgm.median_size=4: must be 3 or 5"),
         ({"lr_threshold": -1}, "options.sgm.lr_threshold=-1"),
         ({"speckle_size": -5}, "options.sgm.speckle_size=-5"),
+        ({"vote_arm": 0}, "options.sgm.vote_arm=0"),
     ],
 )  # fmt: skip
 def test_bad_refinement_options_name_the_option(opts, message):
@@ -177,6 +178,13 @@ def test_bad_refinement_options_name_the_option(opts, message):
     img = np.random.default_rng(0).uniform(0, 255, (30, 40))
     with pytest.raises(ValueError, match=message):
         match(img, img, method="sgm", cost="census", ndisp=4, **opts)
+
+
+def test_an_arm_longer_than_the_image_is_refused_once_the_size_is_known():
+    img = np.random.default_rng(0).uniform(0, 255, (30, 40))
+    check_options("sgm", {"vote_arm": 45}, cost="census")  # no size yet: nothing to compare with
+    with pytest.raises(ValueError, match="options.sgm.vote_arm=45: arm longer than the 40x30 image"):
+        match(img, img, method="sgm", cost="census", ndisp=4, vote_arm=45)
 
 
 def test_opencv_references_have_invalid_holes():

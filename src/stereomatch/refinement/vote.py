@@ -16,7 +16,7 @@ import numba
 import numpy as np
 
 from ..aggregation.cbca import arms
-from ..spec import Option, RefinementSpec
+from ..spec import Option, OptionError, RefinementSpec
 from . import VALID
 
 __all__ = ["vote", "vote_reference", "SPEC"]
@@ -92,6 +92,12 @@ def apply(state, vote_intensity, vote_arm, vote_min, vote_ratio, vote_iterations
     state.labels[~np.isnan(state.disp)] = VALID
 
 
+def _check(values, shape, prefix):
+    arm = values["vote_arm"]
+    if shape is not None and arm >= max(shape):
+        raise OptionError(f"{prefix}.vote_arm={arm!r}: arm longer than the {shape[1]}x{shape[0]} image")
+
+
 SPEC = RefinementSpec(
     name="vote",
     summary="iterative region voting (Mei et al. 2011): invalid pixels take their support region's majority",
@@ -112,5 +118,6 @@ SPEC = RefinementSpec(
         ),
         "vote_iterations": Option(5, "vote only: passes", kind="int", lo=1, hi=20),
     },  # fmt: skip
+    check=_check,
     order=3,
 )
