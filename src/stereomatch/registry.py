@@ -181,7 +181,7 @@ def refinement_specs() -> dict[str, RefinementSpec]:
     return dict(_refinements())
 
 
-def _cost_options() -> dict[str, tuple[str, Option]]:
+def _shared_options() -> dict[str, tuple[str, Option]]:
     """Every cost's and every step's own options: key -> (owner name, option). Every method
     accepts them."""
     out: dict[str, tuple[str, Option]] = {}
@@ -226,7 +226,7 @@ def method_options(method: str) -> dict[str, Option]:
     opts = dict(spec.options)
     for key, opt in post_options(spec).items():
         opts.setdefault(key, opt)
-    for key, (_, opt) in _cost_options().items():
+    for key, (_, opt) in _shared_options().items():
         opts.setdefault(key, _step_default(spec, key, opt))
     return opts
 
