@@ -253,8 +253,6 @@ class AggregationSpec:
         The step's own options (accepted by every method).
     memory : callable
         ``memory(h, w) -> bytes`` the step holds besides the slices.
-    seconds_per_gd : float
-        Seconds per 1e9 H W ndisp on one core (estimates).
     check : callable, optional
         ``check(values, shape, prefix)``: checks of the options against each other and, with
         ``shape`` (H, W) known, against the image.
@@ -267,7 +265,6 @@ class AggregationSpec:
     prepare: Callable[..., Callable[[int, np.ndarray], np.ndarray]]
     options: Mapping[str, Option] = dataclasses.field(default_factory=dict)
     memory: Callable[[int, int], int] = lambda h, w: 0
-    seconds_per_gd: float = 0.0
     check: Callable[[Mapping[str, Any], tuple[int, int] | None, str], None] | None = None
     order: int = 100
 

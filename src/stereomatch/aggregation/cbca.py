@@ -28,7 +28,7 @@ import numpy as np
 
 from ..spec import AggregationSpec, Option, OptionError
 
-__all__ = ["arms", "arms_reference", "aggregate_slice", "aggregate_reference", "prepare", "SPEC"]
+__all__ = ["arms", "arms_reference", "aggregate_slice", "aggregate_reference", "prepare", "arm_check", "SPEC"]
 
 #: Arm order in the (4, H, W) arrays: left, right, up, down.
 LEFT, RIGHT, UP, DOWN = range(4)
@@ -216,10 +216,16 @@ def prepare(left, right, cbca_intensity=20.0, cbca_arm=17, cbca_iterations=2):
     return aggregate
 
 
-def _check(values, shape, prefix) -> None:
-    arm = values["cbca_arm"]
-    if shape is not None and arm >= max(shape):
-        raise OptionError(f"{prefix}.cbca_arm={arm!r}: arm longer than the {shape[1]}x{shape[0]} image")
+def arm_check(key: str):
+    """A step's ``check`` (:class:`~stereomatch.spec.AggregationSpec`): the option ``key``, an
+    arm length, must be shorter than the image once its size is known."""
+
+    def check(values, shape, prefix) -> None:
+        arm = values[key]
+        if shape is not None and arm >= max(shape):
+            raise OptionError(f"{prefix}.{key}={arm!r}: arm longer than the {shape[1]}x{shape[0]} image")
+
+    return check
 
 
 SPEC = AggregationSpec(
@@ -241,7 +247,6 @@ SPEC = AggregationSpec(
         ),
     },  # fmt: skip
     memory=lambda h, w: 16 * h * w + 28 * h * w,  # two (4, H, W) int16 arm sets; sums, counts, output
-    seconds_per_gd=8.0,
-    check=_check,
+    check=arm_check("cbca_arm"),
     order=1,
 )

@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["VALID", "OCCLUDED", "MISMATCHED", "INVALID", "RefineState", "run", "nearest_along"]
+__all__ = ["VALID", "OCCLUDED", "MISMATCHED", "INVALID", "RefineState", "run"]
 
 #: Labels of :attr:`RefineState.labels`.
 VALID, OCCLUDED, MISMATCHED, INVALID = 0, 1, 2, 3
@@ -63,6 +63,11 @@ class RefineState:
         labels = np.where(np.isnan(disp), INVALID, VALID).astype(np.uint8)
         return cls(disp, labels, left, right, cost, ndisp, right_map)
 
+    def replace(self, disp: np.ndarray) -> None:
+        """A step's new map in which it filled pixels: every pixel with a disparity is valid."""
+        self.disp = disp
+        self.labels[~np.isnan(disp)] = VALID
+
     def invalidate(self, mask: np.ndarray, label: int) -> None:
         """Mark the valid pixels of ``mask`` invalid with ``label``."""
         mask = mask & (self.labels == VALID)
@@ -78,25 +83,3 @@ def run(state: RefineState, steps: Sequence[str], values: dict) -> np.ndarray:
         spec = refinement_spec(name)
         spec.apply(state, **{k: values[k] for k in spec.options})
     return state.disp
-
-
-def nearest_along(disp: np.ndarray, directions: Sequence[tuple[int, int]]) -> np.ndarray:
-    """For every pixel, the first valid disparity met walking from it along each direction
-    (dx, dy): (H, W, n) float32, NaN where the walk leaves the image first (plain numpy,
-    one step of every walk at a time)."""
-    h, w = disp.shape
-    out = np.full((h, w, len(directions)), np.nan, np.float32)
-    ys, xs = np.mgrid[0:h, 0:w]
-    for i, (dx, dy) in enumerate(directions):
-        todo = np.ones((h, w), bool)
-        k = 1
-        while todo.any():
-            qy, qx = ys + k * dy, xs + k * dx
-            inside = (qy >= 0) & (qy < h) & (qx >= 0) & (qx < w)
-            todo &= inside
-            v = disp[np.clip(qy, 0, h - 1), np.clip(qx, 0, w - 1)]
-            hit = todo & ~np.isnan(v)
-            out[hit, i] = v[hit]
-            todo &= ~hit
-            k += 1
-    return out

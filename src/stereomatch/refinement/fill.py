@@ -14,14 +14,16 @@ smaller of the nearest valid disparities to its left and right.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numba
 import numpy as np
 
 from ..methods.semiglobal import DIRECTIONS
 from ..spec import Option, OptionError, RefinementSpec
-from . import OCCLUDED, VALID, nearest_along
+from . import OCCLUDED
 
-__all__ = ["fill", "fill_reference", "fill_rows", "SPEC"]
+__all__ = ["fill", "fill_reference", "fill_rows", "nearest_along", "SPEC"]
 
 
 @numba.njit(cache=True, parallel=True, nogil=True)
@@ -65,8 +67,30 @@ def fill(disp, labels, directions: int = 16) -> np.ndarray:
     return _fill(np.ascontiguousarray(disp, np.float32), np.ascontiguousarray(labels, np.uint8), dirs, OCCLUDED)
 
 
+def nearest_along(disp: np.ndarray, directions: Sequence[tuple[int, int]]) -> np.ndarray:
+    """For every pixel, the first valid disparity met walking from it along each direction
+    (dx, dy): (H, W, n) float32, NaN where the walk leaves the image first (plain numpy,
+    one step of every walk at a time)."""
+    h, w = disp.shape
+    out = np.full((h, w, len(directions)), np.nan, np.float32)
+    ys, xs = np.mgrid[0:h, 0:w]
+    for i, (dx, dy) in enumerate(directions):
+        todo = np.ones((h, w), bool)
+        k = 1
+        while todo.any():
+            qy, qx = ys + k * dy, xs + k * dx
+            inside = (qy >= 0) & (qy < h) & (qx >= 0) & (qx < w)
+            todo &= inside
+            v = disp[np.clip(qy, 0, h - 1), np.clip(qx, 0, w - 1)]
+            hit = todo & ~np.isnan(v)
+            out[hit, i] = v[hit]
+            todo &= ~hit
+            k += 1
+    return out
+
+
 def fill_reference(disp, labels, directions: int = 16) -> np.ndarray:
-    """:func:`fill` in plain numpy (:func:`~stereomatch.refinement.nearest_along`)."""
+    """:func:`fill` in plain numpy (:func:`nearest_along`)."""
     disp = np.asarray(disp, np.float32)
     found = nearest_along(disp, DIRECTIONS[:directions])
     out = disp.copy()
@@ -112,10 +136,8 @@ def fill_rows(disp) -> np.ndarray:
 
 
 def apply(state, fill_directions):
-    """The refinement step: fill, then mark the filled pixels valid."""
-    out = fill_rows(state.disp) if fill_directions == 0 else fill(state.disp, state.labels, fill_directions)
-    state.labels[~np.isnan(out)] = VALID
-    state.disp = out
+    """The refinement step: fill; the filled pixels become valid."""
+    state.replace(fill_rows(state.disp) if fill_directions == 0 else fill(state.disp, state.labels, fill_directions))
 
 
 def _check(values, shape, prefix):

@@ -15,9 +15,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from ..aggregation.cbca import arms
-from ..spec import Option, OptionError, RefinementSpec
-from . import VALID
+from ..aggregation.cbca import arm_check, arms
+from ..spec import Option, RefinementSpec
 
 __all__ = ["vote", "vote_reference", "SPEC"]
 
@@ -87,15 +86,8 @@ def vote_reference(disp, view, ndisp: int, intensity=20.0, arm=17, min_votes=20,
 
 def apply(state, vote_intensity, vote_arm, vote_min, vote_ratio, vote_iterations):
     """The refinement step."""
-    state.disp = vote(state.disp, state.left, state.ndisp, vote_intensity, vote_arm, vote_min, vote_ratio,
-                      vote_iterations)  # fmt: skip
-    state.labels[~np.isnan(state.disp)] = VALID
-
-
-def _check(values, shape, prefix):
-    arm = values["vote_arm"]
-    if shape is not None and arm >= max(shape):
-        raise OptionError(f"{prefix}.vote_arm={arm!r}: arm longer than the {shape[1]}x{shape[0]} image")
+    state.replace(vote(state.disp, state.left, state.ndisp, vote_intensity, vote_arm, vote_min, vote_ratio,
+                       vote_iterations))  # fmt: skip
 
 
 SPEC = RefinementSpec(
@@ -118,6 +110,6 @@ SPEC = RefinementSpec(
         ),
         "vote_iterations": Option(5, "vote only: passes", kind="int", lo=1, hi=20),
     },  # fmt: skip
-    check=_check,
+    check=arm_check("vote_arm"),
     order=3,
 )
