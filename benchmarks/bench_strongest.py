@@ -27,17 +27,17 @@ from pathlib import Path
 
 import cv2
 import numpy as np
+from bench_protocol import method_of
 
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "benchmarks" / "results" / "strongest.md"
-VARIANTS = {"cbca": {"aggregation": "cbca"}}
 
 
 def parse(label: str) -> tuple[str, str, dict]:
-    """``sgm+cbca-census`` -> ("sgm", "census", {"aggregation": "cbca"})."""
-    m, c = label.split("-")
-    method, _, variant = m.partition("+")
-    return method, c, dict(VARIANTS[variant]) if variant else {}
+    """``sgm+cbca-census`` -> ("sgm", "census", {"aggregation": "cbca"}) (bench_protocol's labels)."""
+    m, cost = label.split("-")
+    method, fixed = method_of(m)
+    return method, cost, fixed
 
 
 def motorcycle(scale: int = 1):
