@@ -2,10 +2,11 @@
 al.'s AD-Census): each pixel's support region is an upright cross of arms that stop at a colour
 edge, aggregated in O(1) per pixel with integral images.
 
-Arms. From pixel p, the arm towards one of the four neighbours' directions e is the number of
-consecutive pixels q = p + i e (i = 1, 2, ...) with ``max_c |I_c(q) - I_c(p)| < cbca_intensity``
-(the largest difference over the feature channels; one channel for gray views), at most
-``cbca_arm`` pixels and inside the image. Arms are computed on both views.
+Arms follow Zhang et al.'s single-threshold rule, not Mei et al.'s two-threshold rule with its
+neighbour test (AD-Census, 2011). From pixel p, the arm towards one of the four neighbours'
+directions e is the number of consecutive pixels q = p + i e (i = 1, 2, ...) with
+``max_c |I_c(q) - I_c(p)| < cbca_intensity`` (the largest difference over the feature channels;
+one channel for gray views), at most ``cbca_arm`` pixels and inside the image. Arms are computed on both views.
 
 Support region at disparity d (Zhang et al.'s combined region). p = (y, x) in the left view
 matches p' = (y, x - d) in the right (column 0 where x - d < 0, as the cost slices do). Each arm
@@ -66,10 +67,16 @@ def _arms(img, tau, limit):  # pragma: no cover - compiled
     return out
 
 
+#: Longest arm the (4, H, W) int16 arm maps hold, px.
+MAX_ARM = 32767
+
+
 def arms(view, intensity: float, limit: int) -> np.ndarray:
     """The four arm lengths of every pixel: (4, H, W) int16, pixels, in the order left, right,
     up, down (see the module docstring). ``view``: (H, W) or (C, H, W); ``intensity`` in the
-    view's units (grey levels); ``limit`` >= 1 pixels."""
+    view's units (grey levels); ``limit`` in [1, :data:`MAX_ARM`] pixels."""
+    if not 1 <= limit <= MAX_ARM:  # an int16 arm would wrap, and the sums read outside the image
+        raise ValueError(f"arm length {limit!r}: must be in [1, {MAX_ARM}] px")
     return _arms(_features(view), np.float32(intensity), int(limit))
 
 
@@ -241,7 +248,7 @@ SPEC = AggregationSpec(
             lo_open=True,
             unit="grey levels",
         ),
-        "cbca_arm": Option(17, "cbca only: longest arm", kind="int", lo=1, unit="px"),
+        "cbca_arm": Option(17, "cbca only: longest arm", kind="int", lo=1, hi=MAX_ARM, unit="px"),
         "cbca_iterations": Option(
             2, "cbca only: passes, alternating horizontal-first and vertical-first", kind="int", lo=1, hi=8
         ),

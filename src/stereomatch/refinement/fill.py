@@ -1,5 +1,6 @@
-"""Filling of invalid pixels, occlusions and mismatches told apart (Hirschmüller, PAMI 2008,
-Sec. 4.3; Mei et al. 2011).
+"""Filling of invalid pixels, occlusions and mismatches told apart: Hirschmüller's rule (PAMI
+2008, Sec. 4.3). Not Mei et al.'s rule (ICCV Workshops 2011, which gives an occlusion the lowest
+disparity found and a mismatch the one of the most similar colour).
 
 From each invalid pixel, walk along ``fill_directions`` directions (8 or 16: the semi-global
 path directions) to the first valid pixel of the map before filling. An *occluded* pixel belongs

@@ -2,12 +2,18 @@
 4.3; Mei et al. 2011).
 
 A left pixel p = (y, x) with disparity d keeps it when the right map agrees at the pixel it
-matches: ``|d - d_R(y, round(x - d))| <= lr_threshold``. A pixel that fails is a *mismatch*
-when some right pixel sees it — a right pixel x_r of its row maps back onto it,
-``round(x_r + d_R(y, x_r)) == x`` — and an *occlusion* when no right pixel does (its epipolar
-line misses the right view's disparity function). The right map comes
-from the method's own costs where it provides them (the semi-global methods), otherwise from the
-method run on the mirrored pair.
+matches: ``|d - d_R(y, round(x - d))| <= lr_threshold``. A pixel that fails is told apart by
+Hirschmüller's rule (PAMI 2008, Sec. 4.3): it is a *mismatch* when its epipolar line meets the
+right view's disparity function, and an *occlusion* when it does not. In the (x_r, d) plane
+the line is d = x - x_r; with f(k) = k - d_R(y, x - k) for the disparities k of the range, it
+meets the function at a sample when ``|f(k)| <= lr_threshold / 2``, or between the samples
+x - k and x - k - 1 when f changes sign there and the two samples lie on one surface (they
+differ by at most ``lr_threshold``); a sign change across a larger step is the jump of an
+occlusion boundary, which the line passes through. The rule holds on slanted surfaces (a test
+with slope 1/4 px per px), where asking for a right pixel that maps back onto p exactly called
+every few wrong matches occluded. The right map comes from the
+method's own costs where it provides them (the semi-global methods), otherwise from the method
+run on the mirrored pair.
 """
 
 from __future__ import annotations
@@ -20,6 +26,9 @@ from . import MISMATCHED, OCCLUDED
 
 __all__ = ["classify", "classify_reference", "SPEC"]
 
+#: :func:`classify`'s codes (its own, not the :mod:`stereomatch.refinement` labels).
+CONSISTENT_CODE, OCCLUDED_CODE, MISMATCHED_CODE, INVALID_CODE = 0, 1, 2, 255
+
 
 @numba.njit(cache=True, parallel=True, nogil=True)
 def _classify(left, right, t, ndisp):  # pragma: no cover - compiled
@@ -29,16 +38,24 @@ def _classify(left, right, t, ndisp):  # pragma: no cover - compiled
         for x in range(w):
             d = left[y, x]
             if np.isnan(d):
-                out[y, x] = 255
+                out[y, x] = INVALID_CODE
                 continue
             xr = int(np.rint(x - d))
             if 0 <= xr < w and abs(right[y, xr] - d) <= t:  # NaN compares False
                 continue
-            out[y, x] = 1
-            for k in range(min(ndisp, x + 1)):
-                if np.rint(x - k + right[y, x - k]) == x:  # right pixel x - k maps onto p
-                    out[y, x] = 2
+            out[y, x] = OCCLUDED_CODE
+            n = min(ndisp, x + 1)
+            for k in range(n):  # does the epipolar line meet d_R at k, or between k and k + 1?
+                r = right[y, x - k]
+                f = k - r
+                if abs(f) <= t / 2:  # NaN compares False
+                    out[y, x] = MISMATCHED_CODE
                     break
+                if k + 1 < n:
+                    r2 = right[y, x - k - 1]
+                    if f * (k + 1 - r2) < 0 and abs(r - r2) <= t:
+                        out[y, x] = MISMATCHED_CODE
+                        break
     return out
 
 
@@ -53,7 +70,7 @@ def classify(left_disp, right_disp, threshold: float, ndisp: int) -> np.ndarray:
     threshold : float
         Largest accepted disagreement, pixels (>= 0).
     ndisp : int
-        Disparities searched (the right pixels x - k, k < ndisp, of the mismatch test).
+        Disparities searched (the k < ndisp of the mismatch test).
 
     Returns
     -------
@@ -76,10 +93,18 @@ def classify_reference(left_disp, right_disp, threshold: float, ndisp: int) -> n
     with np.errstate(invalid="ignore"):
         agree = inside & (np.abs(right[rows, np.clip(xr, 0, w - 1)] - left) <= np.float32(threshold))
         seen = np.zeros((h, w), bool)
-        for k in range(ndisp):  # right pixel x - k maps onto left x
+        t = np.float32(threshold)
+
+        def at(k):  # d_R(y, x - k), NaN where x - k < 0 or k >= ndisp
             shifted = np.full((h, w), np.nan, np.float32)
-            shifted[:, k:] = right[:, : w - k]
-            seen |= np.rint(xs - k + shifted) == xs
+            if k < ndisp:
+                shifted[:, k:] = right[:, : w - k]
+            return shifted
+
+        for k in range(ndisp):  # the epipolar line of left x meets d_R at k, or between k and k + 1
+            r, r2 = at(k), at(k + 1)
+            f, g = np.float32(k) - r, np.float32(k + 1) - r2
+            seen |= (np.abs(f) <= t / 2) | ((f * g < 0) & (np.abs(r - r2) <= t))
     out = np.where(agree, 0, np.where(seen, 2, 1)).astype(np.uint8)
     out[np.isnan(left)] = 255
     return out
@@ -88,13 +113,13 @@ def classify_reference(left_disp, right_disp, threshold: float, ndisp: int) -> n
 def apply(state, lr_threshold):
     """The refinement step: inconsistent pixels become invalid, labelled occluded or mismatched."""
     kind = classify(state.disp, state.right_map(), lr_threshold, state.ndisp)
-    state.invalidate(kind == 1, OCCLUDED)
-    state.invalidate(kind == 2, MISMATCHED)
+    state.invalidate(kind == OCCLUDED_CODE, OCCLUDED)
+    state.invalidate(kind == MISMATCHED_CODE, MISMATCHED)
 
 
 SPEC = RefinementSpec(
     name="lr_check",
-    summary="left-right check; failing pixels labelled occluded (no right pixel sees them) or mismatched",
+    summary="left-right check; failing pixels labelled occluded or mismatched (Hirschmueller's rule)",
     apply=apply,
     options={
         "lr_threshold": Option(

@@ -1,22 +1,70 @@
-"""A median filter of the map (3 × 3 or 5 × 5, OpenCV's ``medianBlur``); invalid pixels stay
-invalid and do not spread."""
+"""A median filter of the map (3 × 3 or 5 × 5) in which holes do not vote.
+
+Each valid pixel takes the median of the *valid* disparities of its window (the mean of the two
+middle ones when their count is even); invalid pixels stay invalid. At the image border the
+window repeats the edge pixels (OpenCV's ``medianBlur`` border), so a map without holes gets
+exactly ``cv2.medianBlur``'s result. A filter that read the holes as some value (0, say) would
+pull the pixels beside a hole towards it: a one-pixel valid column between holes would become 0.
+"""
 
 from __future__ import annotations
 
-import cv2
+import numba
 import numpy as np
 
 from ..spec import Option, OptionError, RefinementSpec
 
-__all__ = ["median", "SPEC"]
+__all__ = ["median", "median_reference", "SPEC"]
+
+
+@numba.njit(cache=True, parallel=True, nogil=True)
+def _masked_median(disp, size):  # pragma: no cover - compiled
+    h, w = disp.shape
+    r = size // 2
+    out = np.full((h, w), np.nan, np.float32)
+    for y in numba.prange(h):
+        vals = np.empty(size * size, np.float32)
+        for x in range(w):
+            if np.isnan(disp[y, x]):
+                continue
+            m = 0
+            for dy in range(-r, r + 1):
+                qy = min(max(y + dy, 0), h - 1)
+                for dx in range(-r, r + 1):
+                    v = disp[qy, min(max(x + dx, 0), w - 1)]
+                    if not np.isnan(v):  # insertion sort of at most 25 values
+                        j = m
+                        while j > 0 and vals[j - 1] > v:
+                            vals[j] = vals[j - 1]
+                            j -= 1
+                        vals[j] = v
+                        m += 1
+            if m % 2:
+                out[y, x] = vals[m // 2]
+            else:
+                out[y, x] = np.float32(0.5) * (vals[m // 2 - 1] + vals[m // 2])
+    return out
 
 
 def median(disp, size: int) -> np.ndarray:
-    """``size`` x ``size`` median (3 or 5) of (H, W) ``disp``; NaN pixels stay NaN."""
-    valid = np.isfinite(disp)
-    filled = np.where(valid, disp, 0).astype(np.float32)
-    out = cv2.medianBlur(filled, size)
-    return np.where(valid, out, np.nan).astype(np.float32)
+    """``size`` x ``size`` median (3 or 5) of the valid pixels of (H, W) ``disp`` (NaN =
+    invalid, stays NaN and does not vote); (H, W) float32."""
+    return _masked_median(np.ascontiguousarray(disp, np.float32), int(size))
+
+
+def median_reference(disp, size: int) -> np.ndarray:
+    """:func:`median` in plain numpy (``nanmedian`` over edge-padded windows)."""
+    disp = np.asarray(disp, np.float32)
+    r = size // 2
+    padded = np.pad(disp, r, mode="edge")
+    windows = np.lib.stride_tricks.sliding_window_view(padded, (size, size)).reshape(*disp.shape, -1)
+    with np.errstate(all="ignore"):
+        out = np.sort(windows, axis=-1)  # NaN sorts last
+        n = np.count_nonzero(~np.isnan(windows), axis=-1)
+        lo = np.take_along_axis(out, np.maximum((n - 1) // 2, 0)[..., None], -1)[..., 0]
+        hi = np.take_along_axis(out, np.maximum(n // 2, 0)[..., None], -1)[..., 0]
+        mid = np.where(n % 2 == 1, lo, np.float32(0.5) * (lo + hi))
+    return np.where(np.isnan(disp), np.nan, mid).astype(np.float32)
 
 
 def apply(state, median_size):
@@ -31,7 +79,7 @@ def _check(values, shape, prefix):
 
 SPEC = RefinementSpec(
     name="median",
-    summary="median filter of the map (3 x 3 or 5 x 5)",
+    summary="median filter of the map's valid pixels (3 x 3 or 5 x 5); holes do not vote",
     apply=apply,
     options={"median_size": Option(3, "median only: filter size, 3 or 5", kind="int", lo=3, hi=5, unit="px")},
     check=_check,

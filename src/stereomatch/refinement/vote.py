@@ -4,8 +4,8 @@ an invalid pixel takes the disparity most of the valid pixels of its support reg
 The support region is the cross-based one of :mod:`stereomatch.aggregation.cbca` on the left
 view (arms bounded by ``vote_intensity`` and ``vote_arm``): the union, over p's vertical
 segment, of the horizontal segments. The valid disparities in it, rounded to integers, vote;
-the winner d* fills p when there are at least ``vote_min`` votes and d* has more than
-``vote_ratio`` of them. ``vote_iterations`` passes, each reading the previous pass's map (so
+the winner d* fills p when there are more than ``vote_min`` votes (Mei et al.'s τ_S, 20) and d*
+has more than ``vote_ratio`` (τ_H, 0.4) of them. ``vote_iterations`` passes, each reading the previous pass's map (so
 the result does not depend on the order pixels are visited); filled pixels vote in the next
 pass. Pixels left invalid keep their label for ``fill``.
 """
@@ -15,7 +15,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from ..aggregation.cbca import arm_check, arms
+from ..aggregation.cbca import MAX_ARM, arm_check, arms
 from ..spec import Option, RefinementSpec
 
 __all__ = ["vote", "vote_reference", "SPEC"]
@@ -39,7 +39,7 @@ def _vote_pass(disp, a, ndisp, min_votes, ratio):  # pragma: no cover - compiled
                         k = min(max(int(np.rint(v)), 0), ndisp - 1)
                         hist[k] += 1
                         total += 1
-            if total < min_votes:
+            if total <= min_votes:  # Mei et al.: more than tau_S votes
                 continue
             best = 0
             for k in range(1, ndisp):
@@ -75,7 +75,7 @@ def vote_reference(disp, view, ndisp: int, intensity=20.0, arm=17, min_votes=20,
         for y, x in zip(*np.nonzero(np.isnan(cur))):
             vals = [cur[qy, qx] for qy in range(y - a[2, y, x], y + a[3, y, x] + 1)
                     for qx in range(x - a[0, qy, x], x + a[1, qy, x] + 1) if not np.isnan(cur[qy, qx])]  # fmt: skip
-            if len(vals) < min_votes:
+            if len(vals) <= min_votes:
                 continue
             counts = np.bincount(np.clip(np.rint(vals).astype(int), 0, ndisp - 1), minlength=ndisp)
             if counts.max() > ratio * len(vals):
@@ -103,8 +103,10 @@ SPEC = RefinementSpec(
             lo_open=True,
             unit="grey levels",
         ),
-        "vote_arm": Option(17, "vote only: longest arm of the support region", kind="int", lo=1, unit="px"),
-        "vote_min": Option(20, "vote only: fewest votes that decide", kind="int", lo=1),
+        "vote_arm": Option(17, "vote only: longest arm of the support region", kind="int", lo=1, hi=MAX_ARM, unit="px"),
+        "vote_min": Option(
+            20, "vote only: the votes must be more than this many (Mei et al.'s tau_S)", kind="int", lo=0, hi=10**6
+        ),
         "vote_ratio": Option(
             0.4, "vote only: share of the votes the winner needs (exclusive)", kind="float", lo=0, hi=1
         ),
