@@ -293,6 +293,7 @@ def check_options(
                 raise OptionError(f"{prefix}.{k}={values[k]!r}: cost {cost} needs windows of at least {cs.min_window}")
     if spec.check is not None:
         spec.check(values, cost, prefix)
+    _check_cost_steps(method, values, cost, prefix)
     steps = [refinement_spec(r) for r in values["refine"]]
     if values["aggregation"] != "none":
         steps.append(aggregation_spec(values["aggregation"]))
@@ -305,6 +306,21 @@ def check_options(
             if widest and widest // 2 >= min(shape):
                 raise OptionError(f"{prefix}.{k}={values[k]!r}: window larger than the {shape[1]}x{shape[0]} image")
     return values
+
+
+def _check_cost_steps(method: str, values: Mapping[str, Any], cost: str | None, prefix: str) -> None:
+    """A method that brings its own cost (no cost slices: OpenCV's) cannot take a step that acts
+    on the slices: refused in one line rather than silently ignored."""
+    costs = (cost,) if cost is not None else accepted_costs(method)
+    if not costs or any(cost_spec(c).slices is not None for c in costs):
+        return
+    if values["aggregation"] != "none":
+        raise OptionError(f"{prefix}.aggregation={values['aggregation']!r}: method {method} brings its own cost and "
+                          "reads no cost slices, so no aggregation step can apply")  # fmt: skip
+    for r in values["refine"]:
+        if refinement_spec(r).reads_costs:
+            raise OptionError(f"{prefix}.refine={list(values['refine'])!r}: step {r!r} reads the cost slices, and "
+                              f"method {method} brings its own cost")  # fmt: skip
 
 
 def bind_cost(cost: str, params: Mapping[str, Any]) -> Cost:
@@ -336,25 +352,26 @@ def _check_pair(left, right, ndisp) -> tuple[np.ndarray, np.ndarray, int]:
     return left.astype(np.float64, copy=False), right.astype(np.float64, copy=False), int(ndisp)
 
 
-def _checked_result(disp, method: str, shape: tuple[int, int], ndisp: int, what: str = "map") -> np.ndarray:
-    """A method's result as float32 if it is a disparity map of ``shape``, else ``ValueError``:
-    (H, W), real numbers, each NaN (invalid) or in [0, ndisp), and at least one valid pixel."""
-    disp = np.asarray(disp)
+def _checked_result(disp, who: str, shape: tuple[int, int], ndisp: int, what: str = "map") -> np.ndarray:
+    """A method's or a step's result as float32 if it is a disparity map of ``shape``, else
+    ``ValueError`` naming ``who`` (``"method 'bm'"``, ``"refinement step 'median'"``): (H, W),
+    real numbers, each NaN (invalid) or in [0, ndisp), and at least one valid pixel."""
+    if not isinstance(disp, np.ndarray):
+        raise ValueError(f"{who} returned a {type(disp).__name__} as its {what}, not an (H, W) ndarray")
     if disp.shape != shape:
-        raise ValueError(f"method {method!r} returned a {what} of shape {disp.shape}, not the image's {shape}")
+        raise ValueError(f"{who} returned a {what} of shape {disp.shape}, not the image's {shape}")
     if disp.dtype == bool or not (np.issubdtype(disp.dtype, np.integer) or np.issubdtype(disp.dtype, np.floating)):
-        raise ValueError(f"method {method!r} returned a {what} of dtype {disp.dtype}, not real numbers")
+        raise ValueError(f"{who} returned a {what} of dtype {disp.dtype}, not real numbers")
     disp = disp.astype(np.float32, copy=False)
     valid = ~np.isnan(disp)
     bad = valid & ~((disp >= 0) & (disp < ndisp))
     if bad.any():
         v = disp[bad].flat[0]
         raise ValueError(
-            f"method {method!r} returned {np.count_nonzero(bad)} disparities outside [0, ndisp={ndisp}) "
-            f"(e.g. {v:g}) in its {what}"
+            f"{who} returned {np.count_nonzero(bad)} disparities outside [0, ndisp={ndisp}) (e.g. {v:g}) in its {what}"
         )
     if not valid.any():
-        raise ValueError(f"method {method!r} returned a {what} with no valid disparity (all NaN)")
+        raise ValueError(f"{who} returned a {what} with no valid disparity (all NaN)")
     return disp
 
 
@@ -411,19 +428,22 @@ def match(left: np.ndarray, right: np.ndarray, *, method: str, cost: str, ndisp:
     right_map = None
     if "lr_check" in values["refine"] and spec.match_both is not None:  # both maps from one computation
         disp, right_map = spec.match_both(left, right, cost=bound, ndisp=ndisp, **own)
-        right_map = _checked_result(right_map, method, left.shape, ndisp, "right map")
+        right_map = _checked_result(right_map, f"method {method!r}", left.shape, ndisp, "right map")
     else:
         disp = spec.match(left, right, cost=bound, ndisp=ndisp, **own)
-    disp = _checked_result(disp, method, left.shape, ndisp)
+    disp = _checked_result(disp, f"method {method!r}", left.shape, ndisp)
 
     def right_view():  # the right view's map, computed on first use
         nonlocal right_map
         if right_map is None:  # the same method on the mirrored pair, right as reference
             mirrored = spec.match(np.fliplr(right).copy(), np.fliplr(left).copy(), cost=bound, ndisp=ndisp, **own)
-            right_map = np.fliplr(_checked_result(mirrored, method, left.shape, ndisp, "right map"))
+            right_map = np.fliplr(_checked_result(mirrored, f"method {method!r}", left.shape, ndisp, "right map"))
         return right_map
 
     from .refinement import RefineState, run
 
+    def checked(step: str, out):  # every step's map is checked as the method's is
+        return _checked_result(out, f"refinement step {step!r} (after method {method!r})", left.shape, ndisp)
+
     state = RefineState.start(disp, left, right, bound, ndisp, right_view)
-    return np.ascontiguousarray(run(state, values["refine"], values), dtype=np.float32)
+    return np.ascontiguousarray(run(state, values["refine"], values, check=checked), dtype=np.float32)

@@ -22,6 +22,10 @@ class OptionError(ValueError):
     """A bad option value; the message names ``options.<method>.<key>`` and the value."""
 
 
+#: Largest magnitude of an ``int`` option: the compiled kernels and OpenCV take them as int32.
+_INT32 = 2**31 - 1
+
+
 def _is_int(v) -> bool:
     return isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_))
 
@@ -125,6 +129,8 @@ class Option:
                 raise bad()
             if self.hi is not None and value > self.hi:
                 raise bad()
+            if kind == "int" and not -_INT32 <= value <= _INT32:  # the kernels' int32: no wrap-around
+                raise bad(f"must be {self.allowed()}, at most {_INT32} in size")
             return int(value) if kind == "int" else float(value)
         if kind == "window":
             if not _is_int(value) or value < 1 or value % 2 == 0:
@@ -287,6 +293,9 @@ class RefinementSpec:
         The step's own options (accepted by every method).
     check : callable, optional
         ``check(values, shape, prefix)`` as for :class:`AggregationSpec`.
+    reads_costs : bool
+        Whether the step reads the cost slices (``state.cost``): a method that brings its own
+        cost (OpenCV's, the ``native`` cost) cannot run it, and says so at the option check.
     order : int
         Listing order.
     """
@@ -296,6 +305,7 @@ class RefinementSpec:
     apply: Callable[..., None]
     options: Mapping[str, Option] = dataclasses.field(default_factory=dict)
     check: Callable[[Mapping[str, Any], tuple[int, int] | None, str], None] | None = None
+    reads_costs: bool = False
     order: int = 100
 
 

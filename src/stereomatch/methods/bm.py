@@ -35,13 +35,14 @@ def match_bm(
 ) -> np.ndarray:
     """BM disparity; (H, W) float64 inputs, (H, W) float32 output (see :func:`stereomatch.match`).
 
-    SAD and MSE without sub-pixel refinement run in a fused compiled kernel
-    (:func:`stereomatch._kernels.block_wta`) that never materialises a cost slice; the streamed
-    numpy/OpenCV path (``reference=True``, and always for NCC or ``subpixel``) is its reference.
+    SAD and MSE without sub-pixel refinement or an aggregation step run in a fused compiled
+    kernel (:func:`stereomatch._kernels.block_wta`) that never materialises a cost slice; the
+    streamed numpy/OpenCV path (``reference=True``, and always for NCC, ``subpixel`` or a cost
+    with an aggregation step, which acts on the slices) is its reference.
     Both minimise the same window cost; they can differ only where two disparities tie to
     within float rounding.
     """
-    if cost.name in ("sad", "mse") and not subpixel and not reference:
+    if cost.name in ("sad", "mse") and cost.aggregation is None and not subpixel and not reference:
         from .._kernels import block_wta
 
         # 8-bit grey levels (the paper's images at scale 1) sum exactly in int32.

@@ -75,11 +75,19 @@ class RefineState:
         self.labels[mask] = label
 
 
-def run(state: RefineState, steps: Sequence[str], values: dict) -> np.ndarray:
-    """Apply the named steps in order (their options from ``values``); the final map."""
+def run(state: RefineState, steps: Sequence[str], values: dict, check: Callable | None = None) -> np.ndarray:
+    """Apply the named steps in order (their options from ``values``); the final map.
+
+    ``check(step, disp) -> disp``, when given, sees each step's map as the step leaves it and
+    returns it as float32 or raises (:func:`stereomatch.match` refuses a map that is not a
+    disparity map of the image, or has no valid pixel left, naming the step). Pixels a step
+    made invalid by writing NaN itself are labelled :data:`INVALID`."""
     from ..registry import refinement_spec
 
     for name in steps:
         spec = refinement_spec(name)
         spec.apply(state, **{k: values[k] for k in spec.options})
+        if check is not None:
+            state.disp = np.ascontiguousarray(check(name, state.disp), np.float32)
+        state.labels[np.isnan(state.disp) & (state.labels == VALID)] = INVALID
     return state.disp

@@ -18,12 +18,21 @@ from . import MISMATCHED
 __all__ = ["speckles", "SPEC"]
 
 _INVALID = -16  # filterSpeckles' newVal: what it writes, and the value it treats as invalid
+#: Largest ``speckle_range``, px: OpenCV compares 16 x the disparities as int16, so a step of
+#: 2048 px or more wraps (2048-4095 removed every pixel, 4096 acted as 0).
+MAX_RANGE = 2047 / 16
+#: Largest disparity the 1/16-px int16 grid holds, px.
+_MAX_DISP = 32767 / 16
 
 
 def speckles(disp, size: int, spread: float) -> np.ndarray:
     """Mask (H, W) bool of the valid pixels in regions of at most ``size`` pixels whose
     neighbours differ by at most ``spread`` px (``disp``: (H, W), NaN = invalid)."""
+    if not 0 <= spread <= MAX_RANGE:
+        raise ValueError(f"speckle_range={spread!r}: must be in [0, {MAX_RANGE:g}] px (OpenCV's int16 1/16-px grid)")
     valid = ~np.isnan(disp)
+    if valid.any() and np.nanmax(np.abs(disp)) > _MAX_DISP:
+        raise ValueError(f"speckle: disparities beyond {_MAX_DISP:g} px do not fit OpenCV's int16 1/16-px grid")
     fixed = np.where(valid, np.rint(np.nan_to_num(disp) * 16), _INVALID).astype(np.int16)
     cv2.filterSpeckles(fixed, _INVALID, int(size), int(round(spread * 16)))
     return valid & (fixed == _INVALID)
@@ -42,7 +51,12 @@ SPEC = RefinementSpec(
     options={
         "speckle_size": Option(20, "speckle only: largest region removed", kind="int", lo=0, unit="px"),
         "speckle_range": Option(
-            2.0, "speckle only: largest step between neighbours of one region", kind="float", lo=0, unit="px"
+            2.0,
+            "speckle only: largest step between neighbours of one region",
+            kind="float",
+            lo=0,
+            hi=MAX_RANGE,
+            unit="px",
         ),
     },  # fmt: skip
     order=2,

@@ -42,5 +42,6 @@ SPEC = RefinementSpec(
     summary="parabola through the cost at d - 1, d, d + 1 for integer disparities",
     apply=apply,
     options={"subpixel_window": Option(5, "subpixel only: box window of the costs fitted", kind="window", unit="px")},
+    reads_costs=True,
     order=5,
 )
