@@ -34,6 +34,7 @@ __all__ = [
     "read_image",
     "write_png",
     "read_mask",
+    "read_nonocc",
     "read_scaled_disparity",
     "read_pair",
     "read_ground_truth",
@@ -386,7 +387,8 @@ def write_png(path: PathLike, image: np.ndarray) -> None:
 
 
 def read_mask(path: PathLike) -> np.ndarray:
-    """Read a Middlebury ``mask0nocc.png``.
+    """Read a Middlebury ``mask0nocc.png``'s labels (for the boolean mask the metrics take, see
+    :func:`read_nonocc`).
 
     Returns
     -------
@@ -401,6 +403,17 @@ def read_mask(path: PathLike) -> np.ndarray:
     if bad.any():
         raise ValueError(f"{path}: mask values must be 0, 128 or 255, found {np.unique(mask[bad])[:5]}")
     return mask
+
+
+def read_nonocc(path: PathLike) -> np.ndarray:
+    """Read a Middlebury ``mask0nocc.png`` as the boolean mask the metrics take.
+
+    Returns
+    -------
+    (H, W) ndarray of bool
+        True where the mask is 255 (non-occluded); occluded (128) and unknown (0) are False.
+    """
+    return read_mask(path) == 255
 
 
 def read_scaled_disparity(path: PathLike, scale: float) -> np.ndarray:

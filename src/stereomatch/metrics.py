@@ -46,6 +46,22 @@ def _check(disp: np.ndarray, gt: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return disp, gt
 
 
+def _check_mask(mask, shape: tuple[int, int], what: str = "nonocc") -> np.ndarray:
+    """``mask`` as (H, W) bool: a boolean array, or 0/1 numbers; anything else is refused (a
+    ``mask0nocc.png`` read as its 0/128/255 labels would make every known pixel non-occluded)."""
+    mask = np.asarray(mask)
+    if mask.shape != shape:
+        raise ValueError(f"{what} mask of shape {mask.shape} differs from the map's {shape}")
+    if mask.dtype != bool:
+        values = np.unique(mask)
+        if not np.isin(values, (0, 1)).all():
+            raise ValueError(
+                f"{what} mask must be boolean (True = non-occluded), got {mask.dtype} values {values[:5].tolist()}: "
+                "read a mask0nocc.png with stereomatch.io.read_nonocc (or compare its labels: mask == 255)"
+            )
+    return mask.astype(bool, copy=False)
+
+
 def densify(disp: np.ndarray) -> np.ndarray:
     """The dense map a sparse one is scored as (the module's rule for holes).
 
@@ -91,7 +107,7 @@ def correlation(disp: np.ndarray, gt: np.ndarray, mask: np.ndarray | None = None
     disp = densify(disp)
     sel = np.isfinite(gt) & np.isfinite(disp)
     if mask is not None:
-        sel &= np.asarray(mask, dtype=bool)
+        sel &= _check_mask(mask, gt.shape, "mask")
     return _pearson(disp[sel], gt[sel])
 
 
@@ -143,7 +159,8 @@ def evaluate(disp: np.ndarray, gt: np.ndarray, nonocc: np.ndarray | None = None)
     gt : (H, W) ndarray of float
         Ground truth, pixels; non-finite unknown.
     nonocc : (H, W) ndarray of bool, optional
-        Non-occluded pixels (``mask0nocc == 255``); default: all known pixels.
+        Non-occluded pixels (``mask0nocc == 255``, :func:`stereomatch.io.read_nonocc`); default:
+        all known pixels. A mask that is not boolean (or 0/1) is refused: ``ValueError``.
 
     Returns
     -------
@@ -158,7 +175,7 @@ def evaluate(disp: np.ndarray, gt: np.ndarray, nonocc: np.ndarray | None = None)
     disp = densify(disp)
     known = np.isfinite(gt)
     regions = {"all": known}
-    regions["nonocc"] = known if nonocc is None else known & np.asarray(nonocc, dtype=bool)
+    regions["nonocc"] = known if nonocc is None else known & _check_mask(nonocc, gt.shape)
     result: dict[str, float] = {}
     for name, region in regions.items():
         for key, value in _region_metrics(disp, gt, region, raw_valid).items():
