@@ -1,7 +1,12 @@
-"""Timed matching: one warm-up on a tiny pair, then the timed call (the pipeline, CLI, benchmarks).
+"""Timed matching: one warm-up on a small crop of the same pair, then the timed call (the
+pipeline, CLI, benchmarks).
 
-The first call of a method in a fresh process loads its compiled kernels (numba ``cache=True``)
-and OpenCV's thread pool; timing that call would measure the loading, not the matcher.
+The first call of a method in a fresh process compiles or loads its kernels (numba
+``cache=True``) and starts OpenCV's thread pool; timing that call would measure the compiler,
+not the matcher. A kernel is compiled once per argument type, and the types depend on the
+images (BM sums 8-bit grey levels in int32, other images in float64): so the warm-up runs on a
+crop of the very pair that is timed, with the same options, and the timed call compiles
+nothing (a test counts the compiled signatures). Every runtime in results/ comes from here.
 """
 
 from __future__ import annotations
@@ -15,9 +20,15 @@ from .registry import check_options, match
 __all__ = ["warm_up", "timed_match"]
 
 
-def warm_up(method: str, cost: str, **options) -> None:
-    """Run ``method`` once on a tiny random pair with the same options (errors are ignored:
-    the real call reports them with the real sizes)."""
+def _crop(img: np.ndarray, h: int, w: int) -> np.ndarray:
+    return np.ascontiguousarray(img[: min(h, img.shape[0]), : min(w, img.shape[1])])
+
+
+def warm_up(method: str, cost: str, left: np.ndarray | None = None, right: np.ndarray | None = None,
+            **options) -> None:  # fmt: skip
+    """Run ``method`` once on a small pair with the same options: a crop of ``left`` /
+    ``right`` when given (the kernels then see the timed call's argument types), else a tiny
+    random pair. Errors are ignored: the real call reports them with the real sizes."""
     try:
         values = check_options(method, options, cost=cost)
     except (KeyError, ValueError):
@@ -26,9 +37,13 @@ def warm_up(method: str, cost: str, **options) -> None:
 
     widest = max((o.widest_window(values[k]) for k, o in method_spec(method).options.items()), default=0)
     h = max(24, 2 * widest + 2)
-    img = np.random.default_rng(0).uniform(0, 255, (h, h + 24))
+    if left is None or right is None:
+        img = np.random.default_rng(0).uniform(0, 255, (h, h + 24))
+        left, right = img, np.roll(img, -2, axis=1)
+    else:
+        left, right = _crop(left, h, h + 24), _crop(right, h, h + 24)
     try:
-        match(img, np.roll(img, -2, axis=1), method=method, cost=cost, ndisp=4, **options)
+        match(left, right, method=method, cost=cost, ndisp=min(4, left.shape[1] - 1), **options)
     except (ValueError, MemoryError, KeyError):
         pass
 
@@ -45,7 +60,7 @@ def timed_match(
         Wall time of the matching call alone (``time.perf_counter``).
     """
     if warm:
-        warm_up(method, cost, **options)
+        warm_up(method, cost, left, right, **options)
     t0 = time.perf_counter()
     disp = match(left, right, method=method, cost=cost, ndisp=ndisp, **options)
     return disp, time.perf_counter() - t0
