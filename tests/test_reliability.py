@@ -70,12 +70,24 @@ def test_fetch_replaces_its_own_scene_and_an_empty_folder(tmp_path):
 
 
 def test_fetch_cleans_staging_folders_of_a_killed_run(tmp_path):
+    import json
+    import os
+    import socket
+    import subprocess
+    import sys
+
     from stereomatch.datasets.layout import MARKER, STAGING_MARKER
 
+    dead = int(subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True,
+                              text=True).stdout)  # fmt: skip
     stale = tmp_path / ".s.abcd1234"
     stale.mkdir()
     (stale / "im0.png").write_bytes(b"x")
-    (stale / STAGING_MARKER).touch()  # what staging_folder writes first
+    (stale / STAGING_MARKER).write_text(json.dumps({"pid": dead, "host": socket.gethostname()}))  # its owner died
+    unknown = tmp_path / ".s.abcd5678"  # an owner this host cannot ask (an older marker), idle for two days
+    unknown.mkdir()
+    (unknown / STAGING_MARKER).touch()
+    os.utime(unknown / STAGING_MARKER, (1e9, 1e9))
     old = tmp_path / ".s.old.zz_12345"  # an old scene moved aside, then SIGKILL
     old.mkdir()
     (old / MARKER).write_text("{}")
@@ -84,7 +96,7 @@ def test_fetch_cleans_staging_folders_of_a_killed_run(tmp_path):
     other = tmp_path / ".keep"  # not a staging name: untouched
     other.mkdir()
     datasets.fetch("synthetic", "slanted", tmp_path / "s", width=48, height=32, ndisp=8)
-    assert not stale.exists() and not old.exists() and not empty.exists() and other.exists()
+    assert not stale.exists() and not old.exists() and not empty.exists() and not unknown.exists() and other.exists()
     assert not (tmp_path / "s" / STAGING_MARKER).exists() and (tmp_path / "s" / MARKER).is_file()
 
 

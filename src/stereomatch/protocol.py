@@ -54,12 +54,18 @@ class Split:
 
 
 def family(scene: str) -> str:
-    """The physical scene behind a name: without a ``-variant`` suffix, trailing digits, or a
-    final E/L/P (MiddEval3's exposure, lighting and perfect-rectification versions), lower case."""
+    """The physical scene behind a name, lower case: without a ``-variant`` suffix, a final
+    E/L/P (MiddEval3's and Middlebury 2014's exposure, lighting and perfect-rectification
+    versions, after a letter or a digit: ``ArtL``, ``Sword1E``), then trailing digits with any
+    separator before them (``Baby3``, ``baby_1``, ``Cloth.2``)."""
     base = scene.split("-", 1)[0]
-    base = re.sub(r"\d+$", "", base)
-    base = re.sub(r"(?<=[a-z])[ELP]$", "", base)
-    return base.lower()
+    base = re.sub(r"(?<=[a-z0-9])[ELP]$", "", base)
+    base = re.sub(r"[\s_.]*\d+$", "", base)
+    return base.rstrip(" _.").lower() or scene.lower()
+
+
+#: FetchOptions fields a protocol's set may not set: where downloads go and how they are shown.
+_NOT_A_SET_KEY = {"cache", "progress", "record", "checksums"}
 
 
 def _error(path, why: str) -> ValueError:
@@ -77,13 +83,26 @@ def load(path: str | Path) -> dict:
         raise _error(path, f"not a readable protocol ({str(exc).splitlines()[0]})") from None
     if not isinstance(doc, dict) or not isinstance(doc.get("sets"), dict) or not isinstance(doc.get("splits"), dict):
         raise _error(path, "a protocol has 'sets' and 'splits' mappings")
-    from .datasets import DATASETS, check_scene_name
+    from .datasets import DATASETS, FetchOptions, check_scene_name
 
+    fetch_keys = {f.name for f in dataclasses.fields(FetchOptions)} - _NOT_A_SET_KEY
     for name, s in doc["sets"].items():
         if not isinstance(s, dict) or s.get("dataset") not in DATASETS or not isinstance(s.get("scenes"), list):
             raise _error(path, f"set {name!r} needs a dataset (one of {list(DATASETS)}) and a list of scenes")
+        unknown = sorted(set(s) - {"dataset", "scenes", "base_url", "description"} - fetch_keys)
+        if unknown:
+            keys = ", ".join(["dataset", "scenes", "base_url", "description", *sorted(fetch_keys - {"base_url"})])
+            raise _error(path, f"set {name!r}: unknown key {unknown[0]!r}; keys: {keys}")
+        try:
+            FetchOptions(**{k: v for k, v in s.items() if k in fetch_keys})
+        except ValueError as exc:
+            raise _error(path, f"set {name!r}: {exc}") from None
         for scene in s["scenes"]:
             check_scene_name(scene, f"{path}: set {name!r} scene")
+    for name, sp in doc["splits"].items():
+        sides = [(sp or {}).get(side) for side in ("tune", "test")] if isinstance(sp, dict) or sp is None else [1]
+        if any(v is not None and not isinstance(v, list) for v in sides):
+            raise _error(path, f"split {name!r} needs 'tune' and 'test' lists of sets or <set>/<scene> entries")
     doc["_path"] = str(path)
     doc["_root"] = str(path.resolve().parent.parent)  # relative folders are the project root's
     return doc
@@ -142,18 +161,26 @@ def split(doc: Mapping, name: str) -> Split:
 
 
 def materialise(refs, root: str | Path) -> list[Path]:
-    """Fetch each scene of ``refs`` once into ``root/<set>/<scene>`` (kept for the next run:
-    a folder this tool installed is reused as it is) and return the folders."""
-    from .datasets import fetch
-    from .datasets.layout import MARKER
+    """Fetch each scene of ``refs`` into ``root/<set>/<scene>`` and return the folders. A folder
+    this tool installed from the same origin (dataset, scene and every option that shapes it:
+    :func:`stereomatch.datasets.origin`) is reused as it is; one fetched with other options
+    (a changed ``gt_divisor``, another source folder) is fetched again."""
+    from .datasets import fetch, installed_origin, origin
 
     out = []
     for r in refs:
         dest = Path(root) / r.set / r.scene
-        if not (dest / MARKER).is_file():
-            fetch(r.dataset, r.scene, dest, base_url=r.base_url, progress=False, **dict(r.options))
+        kwargs = dict(base_url=r.base_url, **dict(r.options))
+        if installed_origin(dest) != _jsonable(origin(r.dataset, r.scene, **kwargs)):
+            fetch(r.dataset, r.scene, dest, progress=False, **kwargs)
         out.append(dest)
     return out
+
+
+def _jsonable(rec: dict) -> dict:
+    import json
+
+    return json.loads(json.dumps(rec, sort_keys=True))
 
 
 def load_scenes(refs, root: str | Path, scale: float = 1.0) -> list:

@@ -48,6 +48,8 @@ __all__ = [
     "SCENES_MIDDEVAL3",
     "FetchOptions",
     "fetch",
+    "origin",
+    "installed_origin",
     "scenes",
     "load_scene",
     "DownloadError",
@@ -85,6 +87,36 @@ def _source(dataset: str) -> ModuleType:
 def scenes(dataset: str) -> tuple[str, ...]:
     """The scene names of ``dataset`` (empty for ``local``)."""
     return _source(dataset).SCENES or ()
+
+
+#: FetchOptions fields that do not change what a fetch installs (how it downloads, shows, records).
+_HOW_FIELDS = ("sha256", "checksums", "record", "cache", "retries", "backoff", "timeout", "progress")
+
+
+def origin(dataset: str, scene: str, options: FetchOptions | None = None, **kwargs) -> dict:
+    """What a scene folder was fetched from, as its :data:`~.layout.MARKER` records it: the
+    dataset, the scene and every option that shapes its files (a variant, a size, a
+    ``gt_divisor``, the source folder or mirror). Two fetches with equal origins install the same
+    scene; :func:`installed_origin` reads it back."""
+    opts = dataclasses.replace(options or FetchOptions(), **kwargs)
+    shaping = {f.name: getattr(opts, f.name) for f in dataclasses.fields(opts) if f.name not in _HOW_FIELDS}
+    return {"dataset": dataset, "scene": scene, "options": shaping}
+
+
+def installed_origin(dest: str | os.PathLike) -> dict | None:
+    """The origin recorded in a scene folder this tool installed (None if it is not one, or
+    its marker is unreadable or older than origins)."""
+    import json
+
+    from .layout import MARKER
+
+    try:
+        rec = json.loads((Path(dest) / MARKER).read_text())
+    except (OSError, ValueError):
+        return None
+    if not (isinstance(rec, dict) and "options" in rec):
+        return None
+    return {k: v for k, v in rec.items() if k != "files"}  # the files it installed are not where it came from
 
 
 def fetch(dataset: str, scene: str, dest: str | os.PathLike, options: FetchOptions | None = None, **kwargs) -> Path:
@@ -140,10 +172,10 @@ def fetch(dataset: str, scene: str, dest: str | os.PathLike, options: FetchOptio
     ctx = FetchContext(opts, cache)
     tmp = staging_folder(dest)
     try:
-        src.fetch(scene, tmp, ctx)
         try:
-            install(tmp, dest, {"dataset": dataset, "scene": scene})
-        except ValueError as exc:  # name the user's path, not the staging folder
+            src.fetch(scene, tmp, ctx)
+            install(tmp, dest, origin(dataset, scene, opts))
+        except ValueError as exc:  # name the scene's path, never the staging folder that is removed
             raise ValueError(str(exc).replace(str(tmp), str(dest))) from None
         ctx.record()
         return dest

@@ -77,6 +77,19 @@ class FetchOptions:
     timeout: float = 60.0
     progress: bool | None = None
 
+    def __post_init__(self) -> None:
+        import math
+
+        div = self.gt_divisor
+        if div is not None and (isinstance(div, bool) or not isinstance(div, (int, float)) or not math.isfinite(div)
+                                or not 0 < div <= MAX_GT_DIVISOR):  # fmt: skip
+            raise ValueError(f"gt_divisor={div!r}: must be a number in (0, {MAX_GT_DIVISOR}] (the size factor of an "
+                             "integer-scaled ground truth: 2005/2006 ThirdSize 3, 2003 quarter size 4)")  # fmt: skip
+
+
+#: Largest ``gt_divisor``: Tsukuba's x16 PNG is the largest factor a Middlebury set uses.
+MAX_GT_DIVISOR = 64
+
 
 def default_checksums_path() -> Path:
     """The checksum list shipped with the package (starts empty: Middlebury publishes none)."""

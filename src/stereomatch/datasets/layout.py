@@ -17,7 +17,9 @@ import json
 import os
 import re
 import shutil
+import socket
 import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
@@ -171,26 +173,60 @@ def _stale_pattern(name: str) -> re.Pattern:
     return re.compile(rf"^\.{re.escape(name)}\.(old\.)?[a-z0-9_]{{8}}$")
 
 
-def staging_folder(dest: Path) -> Path:
-    """A fresh hidden sibling of ``dest`` to assemble a scene in, marked :data:`STAGING_MARKER`."""
+def staging_folder(dest: Path, pid: int | None = None) -> Path:
+    """A fresh hidden sibling of ``dest`` to assemble a scene in, marked :data:`STAGING_MARKER`
+    with its owner (``pid``, default this process, and the host), so that only a dead owner's
+    folder is ever taken for stale."""
     tmp = Path(tempfile.mkdtemp(prefix=f".{dest.name}.", dir=dest.parent))
-    (tmp / STAGING_MARKER).touch()
+    owner = json.dumps({"pid": os.getpid() if pid is None else int(pid), "host": socket.gethostname()})
+    (tmp / STAGING_MARKER).write_text(owner)
     return tmp
 
 
+#: A staging folder whose owner cannot be told (an older marker, another host) is stale only
+#: after this many seconds without a change.
+STALE_AFTER = 24 * 3600
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's live process
+        return True
+    return True
+
+
 def _ours(p: Path) -> bool:
-    """Whether the hidden sibling ``p`` is a folder this tool made: a staging folder carries
-    :data:`STAGING_MARKER` (written first), an old scene moved aside carries :data:`MARKER`."""
-    marker = MARKER if ".old." in p.name else STAGING_MARKER
-    return (p / marker).is_file()
+    """Whether the hidden sibling ``p`` is a folder this tool made *and* left behind: a staging
+    folder carries :data:`STAGING_MARKER` (written first) naming its owner, which must be gone;
+    an old scene moved aside carries :data:`MARKER`."""
+    if ".old." in p.name:
+        return (p / MARKER).is_file()
+    marker = p / STAGING_MARKER
+    try:
+        owner = json.loads(marker.read_text())
+        pid, host = int(owner["pid"]), str(owner["host"])
+    except (OSError, ValueError, KeyError, TypeError):
+        if not marker.is_file():
+            return False
+        pid, host = None, None
+    if host == socket.gethostname() and pid is not None:
+        return not _alive(pid)
+    try:  # an owner this host cannot ask: stale once nothing changed for a day
+        return time.time() - marker.stat().st_mtime > STALE_AFTER
+    except OSError:
+        return False
 
 
 def clean_stale(dest: Path) -> None:
     """Remove staging folders of ``dest`` left by a killed earlier fetch (SIGKILL, power loss).
 
-    Only folders with the staging name pattern *and* the marker this tool wrote are removed;
-    an empty one (killed between ``mkdtemp`` and the marker) is removed with ``rmdir``, which
-    cannot lose anything. A user's folder of the same name is never touched.
+    Only folders with the staging name pattern *and* the marker this tool wrote, whose owning
+    process is gone, are removed (a concurrent fetch's live folder is not stale); an empty one
+    (killed between ``mkdtemp`` and the marker) is removed with ``rmdir``, which cannot lose
+    anything. A user's folder of the same name is never touched.
     """
     pattern = _stale_pattern(dest.name)
     for p in dest.parent.iterdir():
@@ -198,7 +234,7 @@ def clean_stale(dest: Path) -> None:
             continue
         if _ours(p):
             shutil.rmtree(p, ignore_errors=True)
-        else:
+        elif not any(True for _ in p.iterdir()):
             try:
                 p.rmdir()  # only if empty
             except OSError:
@@ -212,13 +248,15 @@ def install(tmp: Path, dest: Path, origin: dict) -> Path:
     only then deleted, so at every moment ``dest`` is either the old scene or the new one.
     """
     load_scene(tmp)
-    with io.atomic_write(tmp / MARKER, "w") as fh:
-        json.dump(origin, fh, sort_keys=True)
     (tmp / STAGING_MARKER).unlink(missing_ok=True)
+    own = sorted(f.name for f in tmp.iterdir())
+    with io.atomic_write(tmp / MARKER, "w") as fh:
+        json.dump(dict(origin, files=own), fh, sort_keys=True)
     os.chmod(tmp, io.default_mode(directory=True))
     for f in tmp.iterdir():
         os.chmod(f, io.default_mode())
     check_destination(dest)  # again: it may have changed while we downloaded
+    _keep_users_files(dest, tmp, own)
     old = None
     if dest.exists():
         old = Path(tempfile.mkdtemp(prefix=f".{dest.name}.old.", dir=dest.parent))
@@ -227,3 +265,28 @@ def install(tmp: Path, dest: Path, origin: dict) -> Path:
     if old is not None:
         shutil.rmtree(old, ignore_errors=True)
     return dest
+
+
+def _keep_users_files(dest: Path, tmp: Path, new_files: list[str]) -> None:
+    """Carry into the new scene ``tmp`` every entry of the old scene ``dest`` that is not the
+    old scene's own (a user's notes, results), so a refetch deletes nothing of theirs. The old
+    marker lists the files it installed; a marker from before the list counts the layout's
+    files as its own."""
+    if not (dest / MARKER).is_file():
+        return
+    try:
+        installed = set(json.loads((dest / MARKER).read_text()).get("files") or ())
+    except (OSError, ValueError, AttributeError):
+        installed = set()
+    installed |= set(FILES) | {MARKER}
+    for entry in dest.iterdir():
+        if entry.name in installed:
+            continue
+        if entry.name in new_files:
+            raise ValueError(f"{entry}: not a file of the installed scene, and the new scene has a file of that "
+                             "name; move it away and fetch again")  # fmt: skip
+        target = tmp / entry.name
+        if entry.is_dir() and not entry.is_symlink():
+            shutil.copytree(entry, target, symlinks=True)
+        else:
+            shutil.copy2(entry, target, follow_symlinks=False)
