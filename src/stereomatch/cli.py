@@ -66,6 +66,18 @@ def _parse_sets(items: Sequence[str]) -> dict:
     return options
 
 
+def _check_output(path) -> None:
+    """An output file's folder must exist and be a folder (checked before any work): the CLI
+    creates no folders of its own accord."""
+    parent = Path(path).parent
+    if not parent.exists():
+        raise ValueError(f"{path}: folder {parent} does not exist (create it first)")
+    if not parent.is_dir():
+        raise ValueError(f"{path}: {parent} is a file, not a folder")
+    if Path(path).is_dir():
+        raise ValueError(f"{path}: is a folder; give a file name")
+
+
 def _cmd_fetch(args) -> int:
     from . import datasets
 
@@ -95,6 +107,7 @@ def _cmd_fetch(args) -> int:
 def _cmd_preprocess(args) -> int:
     from . import io, preprocess
 
+    _check_output(args.output)
     bundle = preprocess.preprocess_folder(args.scene_dir, args.ndisp, args.scale)
     io.write_preprocessed(args.output, **bundle)
     print(args.output)
@@ -106,6 +119,7 @@ def _cmd_match(args) -> int:
     from .timing import timed_match
 
     ndisp = preprocess.scale_ndisp(args.ndisp, args.scale)  # checked before any work
+    _check_output(args.output)
     options = _parse_sets(args.set)
     registry.check_options(args.method, options, cost=args.cost)  # before reading any image
     left, right = io.read_pair(args.left, args.right)
@@ -165,6 +179,8 @@ def _cmd_tune(args) -> int:
 
     fixed = _parse_sets(args.set)
     check_options(args.method, fixed, cost=args.cost)
+    if args.json:
+        _check_output(args.json)
     if args.split and args.scene_dirs:
         raise ValueError("give either SCENE_DIRs or --split (the protocol's tune side), not both")
     if args.split:

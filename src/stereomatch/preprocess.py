@@ -65,9 +65,24 @@ def _check_scale(scale: float) -> float:
     return scale
 
 
+#: Bytes per working pixel the preprocessing of one pair holds at once (two float64 views, the
+#: float32 ground truth and its masks, the resize's own buffers): what a scale must leave room for.
+_BYTES_PER_PIXEL = 64
+
+
 def _target_size(shape: tuple[int, ...], scale: float) -> tuple[int, int]:
+    """(W, H) at ``scale``; ``MemoryError`` in one line when that size cannot be held at all
+    (``--scale 100`` on a full-size pair), before OpenCV fails on the allocation."""
+    from .memory import available_memory, format_bytes
+
     h, w = shape[:2]
-    return max(1, int(round(w * scale))), max(1, int(round(h * scale)))
+    tw, th = max(1, int(round(w * scale))), max(1, int(round(h * scale)))
+    need = _BYTES_PER_PIXEL * tw * th
+    if need > available_memory():
+        raise MemoryError(f"scale {scale:g} makes the {w}x{h} image {tw}x{th} ({tw * th / 1e6:.0f} MP, about "
+                          f"{format_bytes(need)} to preprocess), beyond this machine's available memory; lower the "
+                          "scale")  # fmt: skip
+    return tw, th
 
 
 def resize_image(image: np.ndarray, scale: float) -> np.ndarray:

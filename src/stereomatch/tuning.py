@@ -121,6 +121,23 @@ def _digest(s: TuneScene) -> str:
     return h.hexdigest()[:16]
 
 
+def _check_regular(path: Path) -> None:
+    """A cache path must be a regular file or not exist: a FIFO or a device would block or
+    swallow the records (never opened)."""
+    import stat
+
+    try:
+        mode = path.stat().st_mode
+    except FileNotFoundError:
+        if path.is_symlink():
+            raise ValueError(f"{path}: a dangling symbolic link, not a tuning cache") from None
+        return
+    except OSError as exc:
+        raise ValueError(f"{path}: cannot use as a tuning cache ({exc.strerror})") from None
+    if not stat.S_ISREG(mode):
+        raise ValueError(f"{path}: not a regular file (a FIFO, device or folder); give a file for --cache")
+
+
 class _Cache:
     """(values, scene) -> (bad2, corr), in memory and, with ``path``, in a JSON-lines file."""
 
@@ -132,14 +149,26 @@ class _Cache:
         resolved = check_options(method, fixed, cost=cost)
         self.path, self.tag, self.mem = path, json.dumps([method, cost, sorted(resolved.items())], default=list), {}
         self.new = 0
-        if path is not None and Path(path).is_file():
-            for line in Path(path).read_text().splitlines():
-                try:
-                    rec = json.loads(line)
-                except ValueError:
-                    continue  # a line cut short by a kill: evaluated again
-                if rec.get("tag") == self.tag:
-                    self.mem[(rec["values"], rec["scene"])] = (rec["bad2"], rec["corr"])
+        if path is None:
+            return
+        _check_regular(Path(path))
+        if not Path(path).exists():
+            return
+        try:
+            text = Path(path).read_text()
+        except (OSError, UnicodeDecodeError) as exc:
+            raise ValueError(f"{path}: not a readable tuning cache ({exc})") from None
+        for n, line in enumerate(text.splitlines(), 1):
+            try:
+                rec = json.loads(line)
+            except ValueError:
+                continue  # a line cut short by a kill: evaluated again
+            if not (isinstance(rec, dict) and isinstance(rec.get("values"), str) and isinstance(rec.get("scene"), str)
+                    and all(isinstance(rec.get(k), (int, float)) for k in ("bad2", "corr"))):  # fmt: skip
+                raise ValueError(f"{path}, line {n}: not a tuning-cache record (an object with tag, values, scene, "
+                                 "bad2, corr); remove the line or the file")  # fmt: skip
+            if rec.get("tag") == self.tag:
+                self.mem[(rec["values"], rec["scene"])] = (float(rec["bad2"]), float(rec["corr"]))
 
     def get(self, k):
         return self.mem.get(k)
@@ -169,7 +198,8 @@ def tune(method: str, cost: str, scenes: Sequence[TuneScene], *, space: Mapping[
     rounds : int
         Coordinate-search rounds.
     fixed : mapping, optional
-        Other options, held fixed (e.g. the cost's own options).
+        Other options, held fixed (e.g. the cost's own options); a parameter of the search
+        space given here is held at this value and not searched.
     folds : {'loo', 'none'}
         Leave each scene out in turn as well (``loo``), or only choose on all of them (``none``:
         the held-out scores come from a protocol's test side).
@@ -194,10 +224,12 @@ def tune(method: str, cost: str, scenes: Sequence[TuneScene], *, space: Mapping[
         if n < MIN_KNOWN:
             raise ValueError(f"scene {s.name}: {n} non-occluded pixels with known ground truth, fewer than the "
                              f"{MIN_KNOWN} the objective needs")  # fmt: skip
-    space = dict(space or space_of(method, cost))
-    if not space:
-        raise ValueError(f"method {method!r} declares no parameters to tune")
     fixed = dict(fixed or {})
+    # a parameter the caller fixes is not searched (``tune --set window=9``)
+    space = {k: g for k, g in dict(space or space_of(method, cost)).items() if k not in fixed}
+    if not space:
+        raise ValueError(f"method {method!r}: no parameter left to tune (the fixed options {sorted(fixed)} cover its "
+                         "tune space)" if fixed else f"method {method!r} declares no parameters to tune")  # fmt: skip
     by_name = {s.name: s for s in scenes}
     digests = {s.name: _digest(s) for s in scenes}
     store = _Cache(cache, method, cost, fixed)
@@ -261,6 +293,9 @@ def tune(method: str, cost: str, scenes: Sequence[TuneScene], *, space: Mapping[
         fold_rows.append(dict(scene=held, chosen=chosen, bad2=bad2, corr=corr, default_bad2=score(start, held)[0]))
     chosen = search(names)
     best = objective(chosen, names)
+    if best >= 100.0 - 1e-9:  # nothing to choose between: every candidate fails every pixel
+        raise ValueError(f"{method}-{cost}: every candidate scores 100 % bad-2 nonocc on {names}; the ground truth "
+                         "does not fit the views (check gt_divisor, the scale and ndisp)")  # fmt: skip
     sens = []
     for p, grid in space.items():
         i = list(grid).index(chosen[p])
