@@ -15,6 +15,8 @@ import copy
 from collections.abc import Mapping
 from pathlib import Path
 
+from .datasets.context import MAX_GT_DIVISOR
+
 __all__ = [
     "check",
     "load_schema",
@@ -73,18 +75,23 @@ def _line(key: str, value, why: str) -> str:
     return f"config key {key}{shown}: {why}"
 
 
-def validate(cfg, schema: Mapping) -> None:
-    """Schema-check ``cfg`` (one line per violation), then fill in the schema's defaults."""
+def schema_errors(cfg, schema: Mapping) -> list[str]:
+    """One line per schema violation of ``cfg`` (empty if none)."""
     import jsonschema
 
     validator = jsonschema.Draft202012Validator(schema)
-    errors = sorted(validator.iter_errors(cfg), key=lambda e: list(map(str, e.absolute_path)))
-    if errors:
-        lines = []
-        for e in errors:
-            allowed = e.schema.get("enum") if e.validator == "enum" else None
-            key = ".".join(str(p) for p in e.absolute_path) or "<top>"
-            lines.append(_line(key, e.instance, f"not one of {allowed}" if allowed else e.message))
+    lines = []
+    for e in sorted(validator.iter_errors(cfg), key=lambda e: list(map(str, e.absolute_path))):
+        allowed = e.schema.get("enum") if e.validator == "enum" else None
+        key = ".".join(str(p) for p in e.absolute_path) or "<top>"
+        lines.append(_line(key, e.instance, f"not one of {allowed}" if allowed else e.message))
+    return lines
+
+
+def validate(cfg, schema: Mapping) -> None:
+    """Schema-check ``cfg`` (one line per violation), then fill in the schema's defaults."""
+    lines = schema_errors(cfg, schema)
+    if lines:
         raise ValueError("invalid config:\n" + "\n".join(lines))
     _fill_defaults(cfg, schema)
 
@@ -193,35 +200,48 @@ def working_size(entry: Mapping, cfg: Mapping, exact: bool = False) -> tuple[int
     return max(1, round(h * s)), max(1, round(w * s)), scale_ndisp(nd, s)
 
 
-def _check_options(cfg: Mapping, scenes: Mapping) -> None:
+def _check_options(cfg: Mapping, scenes: Mapping, errors: list) -> None:
+    """Every method's options for every configured cost, and against every scene whose size is
+    known before the fetch (generated scenes, ``local`` folders)."""
     from . import registry
+
+    def attempt(fn, *args, **kwargs):
+        try:
+            fn(*args, **kwargs)
+        except (KeyError, ValueError) as exc:
+            line = "config key " + (exc.args[0] if exc.args else str(exc))
+            if line not in errors:
+                errors.append(line)
+            return False
+        return True
 
     for m in cfg["methods"]:
         opts = cfg["options"].get(m, {})
-        try:
-            registry.check_options(m, opts)
-            for c in cfg["costs"]:
-                if registry.method_spec(m).accepts(registry.cost_spec(c)):
-                    registry.check_options(m, job_options(cfg, m, c), cost=c)
+        if not attempt(registry.check_options, m, opts):
+            continue
+        for c in cfg["costs"]:
+            if not registry.method_spec(m).accepts(registry.cost_spec(c)):
+                continue
+            if not attempt(registry.check_options, m, job_options(cfg, m, c), cost=c):
+                continue
             for key, entry in scenes.items():
-                if entry["dataset"] == "synthetic":
-                    h, w, _ = working_size(entry, cfg)
-                    registry.check_options(m, opts, shape=(h, w), prefix=f"options.{m} (scene {key})")
-        except (KeyError, ValueError) as exc:
-            msg = exc.args[0] if exc.args else str(exc)
-            raise ValueError(f"config key {msg}") from None
+                size = working_size(entry, cfg, exact=True)
+                if size is not None:
+                    attempt(registry.check_options, m, job_options(cfg, m, c), cost=c, shape=size[:2],
+                            prefix=f"options.{m} (scene {key})")  # fmt: skip
     if not combinations(cfg):
-        raise ValueError(_line("methods", None, f"no method runs with these costs {cfg['costs']}"))
+        errors.append(_line("methods", None, f"no method runs with these costs {cfg['costs']}"))
 
 
-def _check_sizes(cfg: Mapping, scenes: Mapping) -> None:
+def _check_sizes(cfg: Mapping, scenes: Mapping, errors: list) -> None:
     """Generated scenes must fit their range and the machine, as the matchers will check later."""
     from .memory import available_memory, format_bytes
     from .registry import method_spec
 
     syn = cfg["synthetic"]
     if any(e["dataset"] == "synthetic" for e in scenes.values()) and not syn["ndisp"] < syn["width"]:
-        raise ValueError(_line("synthetic.ndisp", syn["ndisp"], f"must be below synthetic.width = {syn['width']}"))
+        errors.append(_line("synthetic.ndisp", syn["ndisp"], f"must be below synthetic.width = {syn['width']}"))
+        return
     budget = available_memory()
     for key, entry in scenes.items():
         size = working_size(entry, cfg, exact=True)
@@ -229,11 +249,12 @@ def _check_sizes(cfg: Mapping, scenes: Mapping) -> None:
             continue
         h, w, nd = size
         if not nd < w:
-            raise ValueError(_line(f"scenes ({key})", nd, f"working ndisp must be below the working width {w}"))
+            errors.append(_line(f"scenes ({key})", nd, f"working ndisp must be below the working width {w}"))
+            continue
         for m in cfg["methods"]:
             need = method_spec(m).memory(h, w, nd)
             if need > budget:
-                raise ValueError(
+                errors.append(
                     _line(
                         f"scenes ({key})",
                         f"{w}x{h}, ndisp {nd}",
@@ -243,50 +264,58 @@ def _check_sizes(cfg: Mapping, scenes: Mapping) -> None:
                 )
 
 
-def _check_sources(cfg: Mapping, scenes: Mapping) -> None:
+def _check_sources(cfg: Mapping, scenes: Mapping, errors: list) -> None:
+    import math
+
     from .datasets import local
 
     base = cfg["download"]["base_urls"].get("local")
     for key, entry in scenes.items():
+        div = entry.get("gt_divisor")
+        if div is not None and not (isinstance(div, (int, float)) and math.isfinite(div) and 0 < div <= MAX_GT_DIVISOR):
+            errors.append(_line(f"scenes ({key}).gt_divisor", div, f"must be a number in (0, {MAX_GT_DIVISOR}]"))
+            continue
         if entry["dataset"] != "local":
             continue
         if not base:
-            raise ValueError(
-                _line(
-                    "download.base_urls.local", None, f"scene {key} needs it: the folder that holds the scene folders"
-                )
-            )
+            why = f"scene {key} needs it: the folder that holds the scene folders"
+            errors.append(_line("download.base_urls.local", None, why))
+            return
         try:
-            local.source_files(base, entry["scene"])
+            files = local.source_files(base, entry["scene"])
         except ValueError as exc:
-            raise ValueError(_line(f"scenes ({key})", None, str(exc))) from None
+            errors.append(_line(f"scenes ({key})", None, str(exc)))
+            continue
+        legacy = local.legacy_ground_truth(files)
+        if legacy and div is None:
+            errors.append(_line(f"scenes ({key}).gt_divisor", None, f"{legacy[0]} is an integer-scaled ground truth: "
+                                "give the size factor its values carry (2005/2006 ThirdSize 3, HalfSize 2, "
+                                "FullSize 1; 2003 quarter size 4)"))  # fmt: skip
 
 
-def _check_figures(cfg: Mapping, scenes: Mapping) -> None:
+def _check_figures(cfg: Mapping, scenes: Mapping, errors: list) -> None:
     from .registry import COSTS
 
     for g in cfg["figures"]["grid_scenes"]:
         if g not in scenes:
-            raise ValueError(_line("figures.grid_scenes", g, f"not a configured scene; scenes: {sorted(scenes)}"))
+            errors.append(_line("figures.grid_scenes", g, f"not a configured scene; scenes: {sorted(scenes)}"))
     for c, keys in cfg["figures"]["paper_scenes"].items():
         if c not in COSTS:
-            raise ValueError(_line("figures.paper_scenes", c, f"not a cost; costs: {list(COSTS)}"))
+            errors.append(_line("figures.paper_scenes", c, f"not a cost; costs: {list(COSTS)}"))
         for g in keys:
             if g not in scenes:
-                raise ValueError(
+                errors.append(
                     _line(f"figures.paper_scenes.{c}", g, f"not a configured scene; scenes: {sorted(scenes)}")
                 )
 
 
-def _check_export(cfg: Mapping, scenes: Mapping) -> None:
+def _check_export(cfg: Mapping, scenes: Mapping, errors: list) -> None:
     if not cfg["middeval3_export"]:
         return
     seen: dict[str, str] = {}
     for key, e in scenes.items():
         if e["id"] in seen:
-            raise ValueError(
-                _line("middeval3_export", e["id"], f"scene id used by two datasets ({seen[e['id']]}, {key})")
-            )
+            errors.append(_line("middeval3_export", e["id"], f"scene id used by two datasets ({seen[e['id']]}, {key})"))
         seen[e["id"]] = key
 
 
@@ -308,14 +337,37 @@ def check(cfg, schema_path: str | Path) -> dict[str, dict]:
     Raises
     ------
     ValueError
-        ``invalid config:`` and one line per schema violation, or one line naming the first
-        other problem.
+        ``invalid config:`` and one line per schema violation; otherwise one line per other
+        problem (every one found, not only the first).
     """
-    validate(cfg, load_schema(schema_path))
+    schema = load_schema(schema_path)
+    errors = schema_errors(cfg, schema)
+    if errors:
+        # Go on with what the schema accepted, so that one run reports every problem: the option
+        # checks of the methods that exist, on the keys that have the right types.
+        _fill_defaults(cfg, schema)
+        _partial_checks(cfg, errors)
+        raise ValueError(f"invalid config ({len(errors)} problem{'s' * (len(errors) > 1)}):\n" + "\n".join(errors))
+    _fill_defaults(cfg, schema)
     scenes = _scenes(cfg)
-    _check_options(cfg, scenes)
-    _check_sources(cfg, scenes)
-    _check_sizes(cfg, scenes)
-    _check_figures(cfg, scenes)
-    _check_export(cfg, scenes)
+    for step in (_check_sources, _check_options, _check_sizes, _check_figures, _check_export):
+        step(cfg, scenes, errors)
+    if len(errors) == 1:
+        raise ValueError(errors[0])
+    if errors:
+        raise ValueError(f"invalid config ({len(errors)} problems):\n" + "\n".join(errors))
     return scenes
+
+
+def _partial_checks(cfg, errors: list) -> None:
+    """The option checks of a config that failed its schema, where they can run at all."""
+    from . import registry
+
+    if not isinstance(cfg, dict) or not isinstance(cfg.get("options"), dict):
+        return
+    for m, opts in cfg["options"].items():
+        if m in registry.METHODS and isinstance(opts, dict):
+            try:
+                registry.check_options(m, opts)
+            except (KeyError, ValueError) as exc:
+                errors.append("config key " + (exc.args[0] if exc.args else str(exc)))

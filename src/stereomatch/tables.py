@@ -188,7 +188,10 @@ def reproduction_markdown(t3: pd.DataFrame, checked: Sequence[dict], scores: pd.
     what differs between this run and the paper; ``options`` (``"<method>-<cost>"`` -> values
     that differ from the library defaults) is listed so a reader sees what ran."""
     card = scorecard(t3, tol)
-    mark = {True: "yes", False: "no", None: "—"}
+
+    def mark(ok) -> str:  # True, False, or not compared (None; NaN once pandas holds it)
+        return "yes" if ok is True else "no" if ok is False else "—"
+
     lines = ["# Reproduction scorecard", "",
              "Our Table 3 (min and max correlation with the ground truth over the images, per method and cost) "
              "beside the values published by Fsian et al. (their Table 3); a value matches when it is within "
@@ -198,8 +201,8 @@ def reproduction_markdown(t3: pd.DataFrame, checked: Sequence[dict], scores: pd.
     for _, r in card.iterrows():
         lines.append(
             f"| {r['method']} | {r['cost']} | {_f(r['ours_min'])} | {_f(r['paper_min'])} | {_f(r['diff_min'])} | "
-            f"{mark[r['ok_min']]} | {_f(r['ours_max'])} | {_f(r['paper_max'])} | {_f(r['diff_max'])} | "
-            f"{mark[r['ok_max']]} |"
+            f"{mark(r['ok_min'])} | {_f(r['ours_max'])} | {_f(r['paper_max'])} | {_f(r['diff_max'])} | "
+            f"{mark(r['ok_max'])} |"
         )
     oks = [v for v in list(card["ok_min"]) + list(card["ok_max"]) if v is not None]
     n_min = sum(v is True for v in card["ok_min"])
@@ -241,6 +244,13 @@ def reproduction_markdown(t3: pd.DataFrame, checked: Sequence[dict], scores: pd.
     for i, c in enumerate(checked, 1):
         lines.append(f"{i}. {c['claim']} — **{verdict[c['holds']]}** ({c['evidence']})")
     paper = scores[scores["method"].isin(PAPER_METHODS) & scores["cost"].isin(PAPER_COSTS)]
+    if paper.empty:  # a run of other methods or costs only: nothing to set beside the paper
+        ran = ", ".join(sorted({f"{m}-{c}" for m, c in zip(scores["method"], scores["cost"])})) or "no map"
+        lines += ["", "## What differs between this run and the paper", "",
+                  f"* **Nothing to compare.** This run has no map of a paper method ({', '.join(PAPER_METHODS)}) "
+                  f"with a paper cost ({', '.join(PAPER_COSTS)}); it ran {ran}. Table 3, the scorecard and the "
+                  "claims need at least one such combination."]  # fmt: skip
+        return "\n".join(lines) + "\n"
     images = paper[["dataset", "scene"]].drop_duplicates()
     by_ds = images.groupby("dataset").size().to_dict()
     sizes = paper.drop_duplicates(["dataset", "scene"])

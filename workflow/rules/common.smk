@@ -3,6 +3,7 @@
 
 import functools
 import math
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -13,9 +14,13 @@ from stereomatch.datasets import DATASETS, local
 METHODS, COSTS = registry.METHODS, registry.COSTS
 
 
-SCENES = pipeline_config.check(
-    config, Path(workflow.basedir) / "workflow" / "schemas" / "config.schema.yaml"
-)
+try:
+    SCENES = pipeline_config.check(
+        config, Path(workflow.basedir) / "workflow" / "schemas" / "config.schema.yaml"
+    )
+except ValueError as _invalid:  # every problem, one line each, and no traceback
+    print(_invalid, file=sys.stderr)
+    sys.exit(1)
 # The paper's published Table 3 (a fact file shipped with the workflow, not a result).
 PAPER_TABLE3 = str(Path(workflow.basedir) / "workflow" / "data" / "paper_table3.csv")
 
