@@ -202,7 +202,7 @@ def test_memory_model_against_the_measured_peak():
 
 def test_memory_budget_stops_before_work():
     img = np.zeros((100, 200))
-    with pytest.raises(MemoryError, match=r"needs about 13\.89 MiB, over the memory budget of 976\.56 KiB"):
+    with pytest.raises(MemoryError, match=r"needs about 14\.50 MiB, over the memory budget of 976\.56 KiB"):
         match(img, img, method="bp", cost="sad", ndisp=50, memory_budget=1e6)
     from stereomatch.memory import available_memory, format_bytes
 

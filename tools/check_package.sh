@@ -4,7 +4,9 @@
 # and run its console script there. Used by `make package` and CI.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-PY="${VENV:-.venv}/bin/python"
+VENV="${VENV:-.venv}"
+case "$VENV" in /*) ;; *) VENV="$PWD/$VENV" ;; esac  # absolute: the checks below run in $out
+PY="$VENV/bin/python"
 out=build/package
 rm -rf "$out" && mkdir -p "$out"
 "$PY" -m build --no-isolation --outdir "$out/dist" . >"$out/build.log" 2>&1 || { tail -20 "$out/build.log"; exit 1; }

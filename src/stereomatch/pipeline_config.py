@@ -236,7 +236,7 @@ def _check_options(cfg: Mapping, scenes: Mapping, errors: list) -> None:
 def _check_sizes(cfg: Mapping, scenes: Mapping, errors: list) -> None:
     """Generated scenes must fit their range and the machine, as the matchers will check later."""
     from .memory import available_memory, format_bytes
-    from .registry import method_spec
+    from .registry import check_options, memory_needed
 
     syn = cfg["synthetic"]
     if any(e["dataset"] == "synthetic" for e in scenes.values()) and not syn["ndisp"] < syn["width"]:
@@ -251,14 +251,17 @@ def _check_sizes(cfg: Mapping, scenes: Mapping, errors: list) -> None:
         if not nd < w:
             errors.append(_line(f"scenes ({key})", nd, f"working ndisp must be below the working width {w}"))
             continue
-        for m in cfg["methods"]:
-            need = method_spec(m).memory(h, w, nd)
+        for m, c in combinations(cfg):
+            try:  # the method with the steps and options its jobs run with
+                need = memory_needed(m, check_options(m, job_options(cfg, m, c), cost=c), h, w, nd)
+            except (KeyError, ValueError):
+                continue  # reported by the option check
             if need > budget:
                 errors.append(
                     _line(
                         f"scenes ({key})",
                         f"{w}x{h}, ndisp {nd}",
-                        f"method {m} needs about {format_bytes(need)}, over the {format_bytes(budget)} available "
+                        f"{m}-{c} needs about {format_bytes(need)}, over the {format_bytes(budget)} available "
                         f"(lower the size, scale or ndisp)",
                     )  # fmt: skip
                 )

@@ -41,18 +41,19 @@ def estimate(cfg: Mapping, cores: int = 2) -> dict:
     dict with ``per_method`` (method -> dict(jobs, matcher_s)), ``jobs``, ``matcher_s`` (core
     seconds of the matchers), ``core_s`` (all jobs), and ``wall_s`` (``core_s / cores``).
     """
-    from .pipeline_config import combinations, working_size
-    from .registry import method_spec
+    from .pipeline_config import combinations, job_options, working_size
+    from .registry import check_options, seconds_needed
 
     per = {m: dict(jobs=0, matcher_s=0.0) for m in cfg["methods"]}
     scenes = [
         dict(e, scale=float(e.get("scale", cfg["scales"].get(e["dataset"], cfg["scale"])))) for e in cfg["scenes"]
     ]
+    values = {(m, c): check_options(m, job_options(cfg, m, c), cost=c) for m, c in combinations(cfg)}
     for entry in scenes:
         h, w, nd = working_size(entry, cfg)
-        for m, _ in combinations(cfg):
+        for (m, _), v in values.items():  # the method with its aggregation and refinement steps
             per[m]["jobs"] += 1
-            per[m]["matcher_s"] += method_spec(m).estimate_seconds(h, w, nd)
+            per[m]["matcher_s"] += seconds_needed(m, v, h, w, nd)
     jobs = sum(v["jobs"] for v in per.values())
     matcher = sum(v["matcher_s"] for v in per.values())
     cost = WORKER_COSTS if cfg.get("worker", True) else PROCESS_COSTS

@@ -39,6 +39,8 @@ __all__ = [
     "cost_spec",
     "bind_cost",
     "check_options",
+    "memory_needed",
+    "seconds_needed",
     "accepted_costs",
     "post_options",
     "cost_specs",
@@ -323,6 +325,50 @@ def _check_cost_steps(method: str, values: Mapping[str, Any], cost: str | None, 
                               f"method {method} brings its own cost")  # fmt: skip
 
 
+#: Bytes per pixel :func:`match` itself holds besides the method and the steps: the map and its
+#: copies, the labels.
+_MATCH_BYTES_PER_PIXEL = 24
+
+
+def memory_needed(method: str, values: Mapping[str, Any], h: int, w: int, ndisp: int) -> int:
+    """Peak bytes of :func:`match` with the checked option ``values`` (:func:`check_options`) on
+    an (h, w) pair: the method's model with the options it reads, its aggregation step's, the
+    largest refinement step's, and the map's own. An upper bound (a test holds it against the
+    measured peak of fresh processes): the budget check, ``stereomatch plan`` and Snakemake's
+    ``mem_mb`` use it."""
+    spec = method_spec(method)
+    need = spec.memory_of(h, w, ndisp, values)
+    if values.get("aggregation", "none") != "none":
+        need += aggregation_spec(values["aggregation"]).memory(h, w)
+    steps = [refinement_spec(r) for r in values.get("refine", ())]
+    need += max((st.memory(h, w, ndisp) for st in steps), default=0)
+    return int(need + _MATCH_BYTES_PER_PIXEL * h * w)
+
+
+def seconds_needed(method: str, values: Mapping[str, Any], h: int, w: int, ndisp: int) -> float:
+    """Estimated seconds of :func:`match` on one core of the reference machine: the method's
+    model, its aggregation step per slice cell, and each refinement step (a second run of the
+    method and its aggregation for a right map it cannot give from one computation, a stream of
+    the slices for a step that reads costs)."""
+    spec = method_spec(method)
+    gd = h * w * ndisp / 1e9
+    agg = values.get("aggregation", "none")
+    per_run = spec.estimate_seconds(h, w, ndisp) + (aggregation_spec(agg).seconds_per_gd * gd if agg != "none" else 0)
+    total = per_run
+    for r in values.get("refine", ()):
+        st = refinement_spec(r)
+        total += st.seconds_per_mp * h * w / 1e6
+        if st.needs_right_map and spec.match_both is None:
+            total += per_run
+        if st.reads_costs:
+            total += _SLICE_SECONDS_PER_GD * gd + (aggregation_spec(agg).seconds_per_gd * gd if agg != "none" else 0)
+    return float(total)
+
+
+#: One stream of window-cost slices, seconds per GD (a BM run without its winner-takes-all).
+_SLICE_SECONDS_PER_GD = 5.0
+
+
 def bind_cost(cost: str, params: Mapping[str, Any]) -> Cost:
     """A :class:`~stereomatch.spec.Cost` with the cost's own options taken from ``params``, and
     the aggregation step that ``params["aggregation"]`` names (if any) with its options."""
@@ -423,6 +469,10 @@ def match(left: np.ndarray, right: np.ndarray, *, method: str, cost: str, ndisp:
     cost_spec(cost)
     left, right, ndisp = _check_pair(left, right, ndisp)
     values = check_options(method, options, cost=cost, shape=left.shape)
+    if "memory_budget" not in spec.options:  # the methods with a budget option check it themselves
+        from .memory import check_budget
+
+        check_budget(method, left.shape, ndisp, memory_needed(method, values, *left.shape, ndisp), None)
     bound = bind_cost(cost, values)
     own = {k: values[k] for k in spec.options}
     right_map = None

@@ -262,6 +262,9 @@ class AggregationSpec:
     check : callable, optional
         ``check(values, shape, prefix)``: checks of the options against each other and, with
         ``shape`` (H, W) known, against the image.
+    seconds_per_gd : float
+        Runtime per 1e9 H W ndisp slice cells aggregated, on one core of the reference machine
+        (the time model of :func:`stereomatch.registry.seconds_needed`).
     order : int
         Listing order.
     """
@@ -272,6 +275,7 @@ class AggregationSpec:
     options: Mapping[str, Option] = dataclasses.field(default_factory=dict)
     memory: Callable[[int, int], int] = lambda h, w: 0
     check: Callable[[Mapping[str, Any], tuple[int, int] | None, str], None] | None = None
+    seconds_per_gd: float = 0.0
     order: int = 100
 
 
@@ -296,6 +300,15 @@ class RefinementSpec:
     reads_costs : bool
         Whether the step reads the cost slices (``state.cost``): a method that brings its own
         cost (OpenCV's, the ``native`` cost) cannot run it, and says so at the option check.
+        Its time model then adds one stream of the slices (the cost's and its aggregation's).
+    needs_right_map : bool
+        Whether it reads the right view's map: a method without ``match_both`` then runs a second
+        time, on the mirrored pair (the time model counts it).
+    memory : callable
+        ``memory(h, w, ndisp) -> bytes`` the step holds at its peak besides the map.
+    seconds_per_mp : float
+        Runtime per megapixel on one core of the reference machine, besides the slices or the
+        second run above.
     order : int
         Listing order.
     """
@@ -306,6 +319,9 @@ class RefinementSpec:
     options: Mapping[str, Option] = dataclasses.field(default_factory=dict)
     check: Callable[[Mapping[str, Any], tuple[int, int] | None, str], None] | None = None
     reads_costs: bool = False
+    needs_right_map: bool = False
+    memory: Callable[[int, int, int], int] = lambda h, w, ndisp: 16 * h * w
+    seconds_per_mp: float = 0.5
     order: int = 100
 
 
@@ -372,7 +388,12 @@ class MethodSpec:
         The costs it accepts: every registered cost, those that compare feature stacks
         (:attr:`CostSpec.features`), or the named ones.
     memory : callable
-        ``memory(h, w, ndisp) -> bytes`` at the peak (the resource model and any budget check).
+        ``memory(h, w, ndisp, **options) -> bytes`` at the peak of the method itself (the
+        resource model and any budget check); the options named in ``memory_options`` are
+        passed (HOG's descriptor length depends on its bins and block). The steps' memory is
+        added by :func:`stereomatch.registry.memory_needed`.
+    memory_options : tuple of str
+        The options ``memory`` reads.
     seconds_per_gd : float
         Runtime per 1e9 H W ndisp on one core of the reference machine (2-core x86-64), for
         estimates and Snakemake's ``runtime``.
@@ -410,9 +431,10 @@ class MethodSpec:
     summary: str
     match: Callable[..., np.ndarray]
     options: Mapping[str, Option]
-    memory: Callable[[int, int, int], int]
+    memory: Callable[..., int]
     seconds_per_gd: float
     costs: Any = "any"
+    memory_options: tuple[str, ...] = ()
     check: Callable[[dict, str | None, str], None] | None = None
     match_both: Callable[..., tuple[np.ndarray, np.ndarray]] | None = None
     post_defaults: Mapping[str, Any] = dataclasses.field(default_factory=dict)
@@ -439,6 +461,11 @@ class MethodSpec:
         if self.costs == "features":
             return cost.features and cost.slices is not None
         return cost.name in self.costs
+
+    def memory_of(self, h: int, w: int, ndisp: int, values: Mapping[str, Any] | None = None) -> int:
+        """:attr:`memory` with the options it reads (their defaults where ``values`` lacks them)."""
+        own = {k: (values or {}).get(k, self.options[k].default) for k in self.memory_options}
+        return int(self.memory(h, w, ndisp, **own))
 
     def estimate_seconds(self, h: int, w: int, ndisp: int) -> float:
         """Estimated matcher seconds on one core for an (h, w) pair and ``ndisp`` disparities."""

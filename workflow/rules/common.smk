@@ -118,24 +118,32 @@ def _working_size(wildcards, pair=None):
     return pipeline_config.working_size(scene_entry(wildcards), config)
 
 
+@functools.lru_cache(maxsize=None)
+def _job_values(method, cost):
+    """Every option value of a match job, resolved (the steps' included)."""
+    return registry.check_options(method, job_options(method, cost), cost=cost)
+
+
 def match_mem_mb(method):
-    """Snakemake mem_mb of a match job: the method's own memory model, plus the interpreter."""
-    spec = registry.method_spec(method)
+    """Snakemake mem_mb of a match job: the memory model of the method with its aggregation and
+    refinement steps (registry.memory_needed), plus the interpreter."""
 
     def mem_mb(wildcards, input):
         h, w, nd = _working_size(wildcards, input.get("pair"))
-        return int(400 + 1.25 * spec.memory(h, w, nd) / 2**20)
+        need = registry.memory_needed(method, _job_values(method, wildcards.cost), h, w, nd)
+        return int(400 + 1.25 * need / 2**20)
 
     return mem_mb
 
 
 def match_runtime(method):
-    """Snakemake runtime (minutes): twice the method's estimate, plus two minutes of start-up."""
-    spec = registry.method_spec(method)
+    """Snakemake runtime (minutes): twice the estimate of the method with its steps
+    (registry.seconds_needed), plus two minutes of start-up."""
 
     def runtime(wildcards, input):
         h, w, nd = _working_size(wildcards, input.get("pair"))
-        return int(2 + math.ceil(2 * spec.estimate_seconds(h, w, nd) / 60))
+        secs = registry.seconds_needed(method, _job_values(method, wildcards.cost), h, w, nd)
+        return int(2 + math.ceil(2 * secs / 60))
 
     return runtime
 

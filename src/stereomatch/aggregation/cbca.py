@@ -255,5 +255,6 @@ SPEC = AggregationSpec(
     },  # fmt: skip
     memory=lambda h, w: 16 * h * w + 28 * h * w,  # two (4, H, W) int16 arm sets; sums, counts, output
     check=arm_check("cbca_arm"),
+    seconds_per_gd=250.0,  # measured ~300 s/GD on a loaded 2-core machine (400 x 300 x 64)
     order=1,
 )

@@ -495,9 +495,10 @@ _SLICE_BLOCK = 16
 def memory_needed(shape: tuple[int, int], ndisp: int) -> int:
     """Peak bytes of :func:`match_bp`: the data term and two edge-message volumes (float32), or
     the same three volumes while a level is refined (fine edges, coarse edges and ``kept``), plus
-    images, beliefs and the block of slices waiting to be written into the data term."""
+    images, beliefs and the block of slices waiting to be written into the data term, and the
+    buffers of the slice being computed (measured: 0.96-0.98 of this at 300 x 400 x 64)."""
     h, w = shape
-    return 3 * h * w * ndisp * 4 + (16 + _SLICE_BLOCK) * h * w * 4
+    return 3 * h * w * ndisp * 4 + (24 + _SLICE_BLOCK) * h * w * 4
 
 
 @numba.njit(cache=True, inline="always")

@@ -60,7 +60,10 @@ SPEC = MethodSpec(
     match=match_hog,
     options=OPTIONS,
     costs="features",
-    memory=lambda h, w, ndisp: 800 * h * w,  # two descriptor stacks of block^2 * bins channels
+    # two descriptor stacks of block^2 * bins float32 channels, the shifted right stack of a slice,
+    # the orientation histograms; measured 0.6-0.7 of this from 9 bins x 2 x 2 to 64 bins x 8 x 8
+    memory=lambda h, w, ndisp, bins=9, block=2: (12 * block * block * bins + 8 * bins + 200) * h * w,
+    memory_options=("bins", "block"),
     seconds_per_gd=65.0,  # measured: median 59, 48-74 s/GD (270 Q maps, two jobs side by side)
     tune_space={"cell": (3, 5, 7), "window": (3, 5, 7, 9)},
     paper=True,

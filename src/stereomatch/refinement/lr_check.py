@@ -126,5 +126,7 @@ SPEC = RefinementSpec(
             1.0, "lr_check only: largest left-right disagreement kept", kind="float", lo=0, unit="px"
         )
     },  # fmt: skip
+    needs_right_map=True,
+    memory=lambda h, w, ndisp: 12 * h * w,  # the right map (float32) and the codes (uint8), with copies
     order=1,
 )

@@ -83,5 +83,6 @@ SPEC = RefinementSpec(
     apply=apply,
     options={"median_size": Option(3, "median only: filter size, 3 or 5", kind="int", lo=3, hi=5, unit="px")},
     check=_check,
+    memory=lambda h, w, ndisp: 8 * h * w,
     order=6,
 )

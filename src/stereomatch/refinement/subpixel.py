@@ -43,5 +43,7 @@ SPEC = RefinementSpec(
     apply=apply,
     options={"subpixel_window": Option(5, "subpixel only: box window of the costs fitted", kind="window", unit="px")},
     reads_costs=True,
+    # three cost images and the streamed slice with its window sums
+    memory=lambda h, w, ndisp: 40 * h * w,
     order=5,
 )

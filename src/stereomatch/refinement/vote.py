@@ -113,5 +113,6 @@ SPEC = RefinementSpec(
         "vote_iterations": Option(5, "vote only: passes", kind="int", lo=1, hi=20),
     },  # fmt: skip
     check=arm_check("vote_arm"),
+    memory=lambda h, w, ndisp: 32 * h * w,  # the (4, H, W) int16 arms and two maps
     order=3,
 )
