@@ -473,3 +473,121 @@ def test_26_each_step_names_the_rule_it_implements():
     assert "Zhang" in cbca.__doc__ and "Mei et al.'s" in cbca.__doc__
     text = (REPO / "docs" / "methods.md").read_text()
     assert "Hirschmüller's rule" in text and "Zhang et al.'s single-threshold" in text
+
+
+# 15 and 19 -------------------------------------------------------------------------------------
+SCHEMA = REPO / "workflow" / "schemas" / "config.schema.yaml"
+
+
+def _config(**over):
+    from stereomatch.plan import merge_configs
+
+    base = yaml.safe_load((REPO / "config" / "config.yaml").read_text())
+    return merge_configs(base, over)
+
+
+def test_15_local_scenes_are_checked_against_their_size_and_gt_divisor(tmp_path):
+    from stereomatch import pipeline_config
+
+    _legacy_scene(tmp_path / "data" / "Aloe")
+    base = {"download": {"base_urls": {"local": str(tmp_path / "data")}}, "figures": {"grid_scenes": []}}
+    cfg = _config(scenes=[{"dataset": "local", "scene": "Aloe", "gt_divisor": 3}], methods=["bm"],
+                  options={"bm": {"window": 999}}, **base)  # fmt: skip
+    with pytest.raises(ValueError, match=r"options.bm \(scene local/Aloe\).window=999: window larger than the 80x60"):
+        pipeline_config.check(cfg, SCHEMA)
+    cfg = _config(scenes=[{"dataset": "local", "scene": "Aloe", "gt_divisor": 3}], methods=["crossbased"],
+                  costs=["census"], options={"crossbased": {"cbca_arm": 5000}}, **base)  # fmt: skip
+    with pytest.raises(ValueError, match=r"cbca_arm=5000: arm longer than the 80x60 image"):
+        pipeline_config.check(cfg, SCHEMA)
+    cfg = _config(scenes=[{"dataset": "local", "scene": "Aloe", "gt_divisor": float("nan")}], **base)
+    with pytest.raises(ValueError, match=r"gt_divisor = nan: must be a number in \(0, 64\]"):
+        pipeline_config.check(cfg, SCHEMA)
+    cfg = _config(scenes=[{"dataset": "local", "scene": "Aloe"}], **base)
+    with pytest.raises(ValueError, match=r"disp1.png is an integer-scaled ground truth: give the size factor"):
+        pipeline_config.check(cfg, SCHEMA)
+
+
+def test_19_every_problem_of_a_config_is_reported_once():
+    from stereomatch import pipeline_config
+
+    cfg = _config(methods=["sgmm", "bm", "sgm"], scale="0.5", options={"bm": {"windw": 3}, "sgm": {"paths": 5}})
+    with pytest.raises(ValueError) as exc:
+        pipeline_config.check(cfg, SCHEMA)
+    lines = str(exc.value).splitlines()
+    assert lines[0] == "invalid config (4 problems):" and len(lines) == 5
+    for text in ("methods.0 = 'sgmm'", "scale = '0.5'", "unknown option(s) ['windw']", "options.sgm.paths=5"):
+        assert sum(text in line for line in lines) == 1, text
+
+
+def test_19_through_snakemake_no_traceback(tmp_path):
+    (tmp_path / "config").mkdir()
+    (tmp_path / "config" / "config.yaml").write_text((REPO / "config" / "config.yaml").read_text())
+    (tmp_path / "bad.yaml").write_text(yaml.safe_dump({"methods": ["sgmm"], "options": {"bm": {"windw": 3}}}))
+    p = subprocess.run([sys.executable, "-m", "snakemake", "-s", str(REPO / "Snakefile"), "--directory", str(tmp_path),
+                        "-n", "--configfile", str(tmp_path / "bad.yaml")], capture_output=True, text=True,
+                       timeout=300)  # fmt: skip
+    out = p.stdout + p.stderr
+    assert p.returncode != 0 and "invalid config (2 problems):" in out
+    assert "Traceback" not in out and 'File "' not in out, out[-2000:]
+
+
+# 21 ------------------------------------------------------------------------------------------
+def test_21_an_unused_cost_window_does_not_refuse_a_small_image():
+    img = np.random.default_rng(0).uniform(0, 255, (3, 40))
+    d = match(img, np.roll(img, 2, 1), method="bm", cost="sad", ndisp=4, window=3)
+    assert d.shape == (3, 40)
+
+
+def test_21_the_yaml_hint_only_for_a_yaml_exponent():
+    with pytest.raises(ValueError) as exc:
+        registry.check_options("bm", {"window": "abc"})
+    assert "YAML" not in str(exc.value)
+    with pytest.raises(ValueError, match=r"write 1.0e\+8"):
+        registry.check_options("sgm", {"speckle_size": "1e8"})
+
+
+def test_21_a_failed_fetch_names_the_scene_not_the_staging_folder(tmp_path):
+    from stereomatch import datasets
+
+    src = tmp_path / "src" / "Bad"
+    src.mkdir(parents=True)
+    for name in ("im0.png", "im1.png"):
+        cv2.imwrite(str(src / name), np.zeros((20, 30), np.uint8))
+    (src / "disp0.pfm").write_bytes(b"Pf\n30 20\n-1\n" + b"\0" * 10)  # truncated
+    (src / "calib.txt").write_text("ndisp=8\n")
+    with pytest.raises(ValueError) as exc:
+        datasets.fetch("local", "Bad", tmp_path / "out" / "Bad", base_url=str(tmp_path / "src"))
+    assert "/.Bad." not in str(exc.value)
+
+
+# 22 ------------------------------------------------------------------------------------------
+def test_22_match_output_in_a_missing_folder_is_refused_before_work(tmp_path, capsys):
+    from stereomatch import cli
+
+    left, right = _shifted()
+    for name, img in (("l.png", left), ("r.png", right)):
+        cv2.imwrite(str(tmp_path / name), img.astype(np.uint8))
+    (tmp_path / "afile").write_text("x")
+    for out, why in ((tmp_path / "nonexistent" / "x.pfm", "does not exist"), (tmp_path / "afile" / "x.pfm",
+                                                                               "is a file, not a folder")):  # fmt: skip
+        rc = cli.main(["match", str(tmp_path / "l.png"), str(tmp_path / "r.png"), "--method", "bm", "--cost", "sad",
+                       "--ndisp", "8", "-o", str(out)])  # fmt: skip
+        err = capsys.readouterr().err
+        assert rc == 2 and why in err and err.count("\n") == 1
+    assert not (tmp_path / "nonexistent").exists()
+
+
+# 23 ------------------------------------------------------------------------------------------
+def test_23_a_refetch_keeps_the_users_files(tmp_path):
+    from stereomatch import datasets
+
+    dest = tmp_path / "s"
+    datasets.fetch("synthetic", "slanted", dest, width=48, height=32, ndisp=8)
+    (dest / "NOTES.txt").write_text("mine")
+    (dest / "runs").mkdir()
+    (dest / "runs" / "a.pfm").write_text("x")
+    datasets.fetch("synthetic", "slanted", dest, width=64, height=40, ndisp=8)
+    assert (dest / "NOTES.txt").read_text() == "mine" and (dest / "runs" / "a.pfm").read_text() == "x"
+    assert io.read_pfm(dest / "disp0.pfm").shape == (40, 64)
+    datasets.fetch("synthetic", "slanted", dest, width=48, height=32, ndisp=8)  # and again: still kept
+    assert (dest / "NOTES.txt").read_text() == "mine"

@@ -143,10 +143,10 @@ def _cmd_evaluate(args) -> int:
         raise ValueError(f"{args.disparity}: size {disp.shape[::-1]} differs from {args.ground_truth} {gt.shape[::-1]}")
     nonocc = None
     if args.mask:
-        mask = io.read_mask(args.mask)
-        if mask.shape != gt.shape:
-            raise ValueError(f"{args.mask}: size {mask.shape[::-1]} differs from {args.ground_truth} {gt.shape[::-1]}")
-        nonocc = mask == 255
+        nonocc = io.read_nonocc(args.mask)
+        if nonocc.shape != gt.shape:
+            sizes = f"size {nonocc.shape[::-1]} differs from {args.ground_truth} {gt.shape[::-1]}"
+            raise ValueError(f"{args.mask}: {sizes}")
     result = metrics.evaluate(disp, gt, nonocc)
     if args.json:  # strict JSON: an undefined metric (NaN) or an infinite quantile is null
         strict = {k: (v if math.isfinite(v) else None) for k, v in result.items()}

@@ -303,7 +303,17 @@ def check_options(
         if step.check is not None:
             step.check(values, shape, prefix)
     if shape is not None:
-        for k, opt in known.items():
+        # the windows that will be used: the method's, its cost's and its steps' (another cost's
+        # unused window must not refuse a small image)
+        used = dict(spec.options)
+        if cost is not None:
+            used.update(cost_spec(cost).options)
+        else:
+            for c in accepted_costs(method):
+                used.update(cost_spec(c).options)
+        for step in steps:
+            used.update(step.options)
+        for k, opt in used.items():
             widest = opt.widest_window(values[k])
             if widest and widest // 2 >= min(shape):
                 raise OptionError(f"{prefix}.{k}={values[k]!r}: window larger than the {shape[1]}x{shape[0]} image")

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from typing import Any
 
@@ -21,6 +22,9 @@ __all__ = ["Option", "MethodSpec", "CostSpec", "Cost", "OptionError", "Aggregati
 class OptionError(ValueError):
     """A bad option value; the message names ``options.<method>.<key>`` and the value."""
 
+
+#: A number that YAML 1.1 (PyYAML) reads as a string: an exponent without a dot, ``1e8``.
+_YAML_EXPONENT = re.compile(r"^[+-]?\d+[eE][+-]?\d+$")
 
 #: Largest magnitude of an ``int`` option: the compiled kernels and OpenCV take them as int32.
 _INT32 = 2**31 - 1
@@ -96,9 +100,9 @@ class Option:
             return None
 
         def bad(why: str = ""):
-            shown = f"{value!r}" + (
+            shown = f"{value!r}" + (  # only for the text YAML 1.1 makes of an exponent without a dot
                 " (a string: YAML reads 1e8 as text, write 1.0e+8)"
-                if isinstance(value, str) and self.kind in ("int", "float")
+                if isinstance(value, str) and self.kind in ("int", "float") and _YAML_EXPONENT.match(value.strip())
                 else ""
             )
             return OptionError(f"{where}={shown}: {why or 'must be ' + self.allowed()}")

@@ -63,8 +63,8 @@ def _left_out_note(left_out: Sequence[str]) -> str:
     if not left_out:
         return ""
     shown = ", ".join(left_out[:5]) + (", ..." if len(left_out) > 5 else "")
-    return (f"{len(left_out)} map(s) without a corr (constant map on the known pixels) are left out of every "
-            f"aggregate: {shown}.")  # fmt: skip
+    return (f"{len(left_out)} map(s) without a corr (no valid disparity, or constant on the known pixels) are left "
+            f"out of every aggregate: {shown}.")  # fmt: skip
 
 
 def table3(scores: pd.DataFrame, paper: pd.DataFrame | None = None) -> pd.DataFrame:

@@ -130,7 +130,9 @@ def match_mem_mb(method):
 
     def mem_mb(wildcards, input):
         h, w, nd = _working_size(wildcards, input.get("pair"))
-        need = registry.memory_needed(method, _job_values(method, wildcards.cost), h, w, nd)
+        need = registry.memory_needed(
+            method, _job_values(method, wildcards.cost), h, w, nd
+        )
         return int(400 + 1.25 * need / 2**20)
 
     return mem_mb
@@ -142,7 +144,9 @@ def match_runtime(method):
 
     def runtime(wildcards, input):
         h, w, nd = _working_size(wildcards, input.get("pair"))
-        secs = registry.seconds_needed(method, _job_values(method, wildcards.cost), h, w, nd)
+        secs = registry.seconds_needed(
+            method, _job_values(method, wildcards.cost), h, w, nd
+        )
         return int(2 + math.ceil(2 * secs / 60))
 
     return runtime

@@ -142,10 +142,9 @@ def load_scene(folder: str | os.PathLike) -> dict:
     calib = io.read_calib(folder / "calib.txt")
     nonocc = None
     if (folder / "mask0nocc.png").exists():
-        mask = io.read_mask(folder / "mask0nocc.png")
-        if mask.shape != gt.shape:
+        nonocc = io.read_nonocc(folder / "mask0nocc.png")
+        if nonocc.shape != gt.shape:
             raise ValueError(f"{folder / 'mask0nocc.png'}: size differs from disp0.pfm")
-        nonocc = mask == 255
     return {"left": left, "right": right, "gt": gt, "nonocc": nonocc, "calib": calib}
 
 
