@@ -64,3 +64,110 @@ def test_no_cost_module_names_a_method():
     costs = {f for f in WORDS if f.startswith("costs/")}
     for method in registry.METHODS:
         assert not (_naming(method) & costs), method
+
+
+# ---------------------------------------------------------------------------------------------
+# Layering: every import (function-level ones included) goes to the same layer or a lower one,
+# the steps of one layer stay independent, and no module imports itself through others.
+# ---------------------------------------------------------------------------------------------
+LAYERS = [
+    # 0: no stereomatch module above; scoring depends on no step
+    {"spec", "io", "memory", "_kernels", "features", "texture", "metrics", "presets", "directions", "support",
+     "discovery"},
+    {"costs", "aggregation", "datasets", "preprocess"},  # 1: ingredients
+    {"methods", "refinement"},  # 2: the steps
+    {"registry"},  # 3
+    {"timing", "tuning", "protocol", "evidence", "pipeline_config", "plan", "tables", "figures", "listing"},  # 4
+    {"cli", "__main__", ""},  # 5: the interfaces ("" is the package itself)
+]  # fmt: skip
+#: Packages of one layer that must not import each other.
+SIBLINGS = [("methods", "refinement"), ("costs", "aggregation"), ("costs", "datasets"), ("aggregation", "datasets")]
+
+
+def _module_name(path: Path) -> str:
+    parts = path.relative_to(SRC).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+MODULES = {_module_name(p): p for p in SRC.rglob("*.py")}
+
+
+def _imports(name: str) -> set[str]:
+    """The stereomatch modules ``name`` imports anywhere in its file (relative names resolved;
+    ``from stereomatch import io`` is an import of ``io``)."""
+    path = MODULES[name]
+    package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".") if package else []
+                base = base[: len(base) - (node.level - 1)] if node.level > 1 else base
+                target = ".".join([*base, *([node.module] if node.module else [])])
+            elif (node.module or "").startswith("stereomatch"):
+                target = node.module.removeprefix("stereomatch").lstrip(".")
+            else:
+                continue
+            subs = [f"{target}.{a.name}".lstrip(".") for a in node.names]
+            found = [s for s in subs if s in MODULES]
+            out.update(found or [target])
+        elif isinstance(node, ast.Import):
+            for a in node.names:
+                if a.name.startswith("stereomatch"):
+                    out.add(a.name.removeprefix("stereomatch").lstrip("."))
+    return {m for m in out if m != name}
+
+
+def _layer(name: str) -> int:
+    top = name.split(".")[0]
+    for i, layer in enumerate(LAYERS):
+        if top in layer:
+            return i
+    raise AssertionError(f"module {name!r} has no layer in LAYERS: give it one")
+
+
+def test_every_module_has_a_layer():
+    for name in MODULES:
+        _layer(name)
+
+
+def test_imports_go_down_the_layers_only():
+    bad = [f"{m} (layer {_layer(m)}) imports {t} (layer {_layer(t)})" for m in MODULES for t in _imports(m)
+           if _layer(t) > _layer(m)]  # fmt: skip
+    assert not bad, bad
+
+
+@pytest.mark.parametrize("a, b", SIBLINGS)
+def test_sibling_packages_of_a_layer_are_independent(a, b):
+    for m in MODULES:
+        top = m.split(".")[0]
+        if top in (a, b):
+            other = b if top == a else a
+            assert not [t for t in _imports(m) if t.split(".")[0] == other], m
+
+
+def test_no_import_cycles():
+    graph = {m: {t for t in _imports(m) if t in MODULES} for m in MODULES}
+    # a package's __init__ importing its own submodules is how a package is made, not a cycle
+    graph = {m: {t for t in ts if not t.startswith(m + ".")} if m else set() for m, ts in graph.items()}
+    state: dict[str, int] = {}
+
+    def visit(m, stack):
+        state[m] = 1
+        for t in graph[m]:
+            if state.get(t) == 1:
+                raise AssertionError(" -> ".join([*stack[stack.index(t) :], t]))
+            if t not in state:
+                visit(t, [*stack, t])
+        state[m] = 2
+
+    for m in graph:
+        if m not in state:
+            visit(m, [m])
+
+
+def test_scoring_and_the_steps_share_nothing_but_the_base():
+    assert _imports("metrics") <= set()
+    for m in MODULES:
+        if m.startswith("refinement"):
+            assert not [t for t in _imports(m) if t.startswith("methods")], m

@@ -217,3 +217,20 @@ def test_region_voting_takes_the_support_regions_majority():
     m[rng.random(m.shape) < 0.5] = np.nan
     for kw in ({}, {"min_votes": 3, "ratio": 0.2, "iterations": 2, "arm": 4}):
         np.testing.assert_array_equal(vote(m, view, 8, **kw), vote_reference(m, view, 8, **kw))
+
+
+def test_provenance_survives_every_step():
+    """lr_check labels, fill fills: each filled pixel says it was filled and why; a filled pixel
+    a later step removes takes the new reason."""
+    from stereomatch.refinement import FILLED_MISMATCH, FILLED_OCCLUSION
+
+    left, right, occluded = _two_planes()
+    left[2, 40] = 7.0
+    state = RefineState.start(left, None, None, None, 16, lambda: right)
+    run(state, ["lr_check", "fill"], {"lr_threshold": 0.5, "fill_directions": 16})
+    assert not np.isnan(state.disp).any()
+    np.testing.assert_array_equal(state.labels == FILLED_OCCLUSION, occluded)
+    assert state.labels[2, 40] == FILLED_MISMATCH and np.count_nonzero(state.labels == VALID) == \
+        left.size - occluded.sum() - 1  # fmt: skip
+    state.invalidate(np.isin(state.labels, (FILLED_OCCLUSION,)), MISMATCHED)
+    assert (state.labels[occluded] == MISMATCHED).all() and np.isnan(state.disp[occluded]).all()

@@ -21,10 +21,12 @@ Ground truth is unknown where it is not finite (PFM ``inf``).
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 __all__ = [
     "BAD_THRESHOLDS",
+    "fill_rows",
     "QUANTILES",
     "densify",
     "correlation",
@@ -62,6 +64,37 @@ def _check_mask(mask, shape: tuple[int, int], what: str = "nonocc") -> np.ndarra
     return mask.astype(bool, copy=False)
 
 
+@numba.njit(cache=True, parallel=True, nogil=True)
+def _fill_rows(disp):  # pragma: no cover - compiled
+    h, w = disp.shape
+    out = disp.copy()
+    for y in numba.prange(h):
+        left = np.empty(w, np.float32)
+        last = np.float32(np.nan)
+        for x in range(w):
+            if not np.isnan(disp[y, x]):
+                last = disp[y, x]
+            left[x] = last
+        last = np.float32(np.nan)
+        for x in range(w - 1, -1, -1):
+            if not np.isnan(disp[y, x]):
+                last = disp[y, x]
+            elif np.isnan(left[x]):
+                out[y, x] = last
+            elif np.isnan(last):
+                out[y, x] = left[x]
+            else:
+                out[y, x] = min(left[x], last)
+    return out
+
+
+def fill_rows(disp) -> np.ndarray:
+    """Invalid (NaN) pixels of (H, W) ``disp`` filled with the smaller nearest valid disparity on
+    their row, the background (the hole rule of :func:`densify`; the ``fill`` step offers it as
+    ``fill_directions: 0``); (H, W) float32, NaN where a row has no valid pixel."""
+    return _fill_rows(np.ascontiguousarray(disp, np.float32))
+
+
 def densify(disp: np.ndarray) -> np.ndarray:
     """The dense map a sparse one is scored as (the module's rule for holes).
 
@@ -76,13 +109,11 @@ def densify(disp: np.ndarray) -> np.ndarray:
         Each hole filled with the smaller nearest valid disparity on its row; a row without any
         takes the smallest valid disparity of the map; all NaN if the map has no valid pixel.
     """
-    from .refinement.fill import fill_rows as fill_holes
-
     disp = np.asarray(disp, dtype=np.float64)
     valid = np.isfinite(disp)
     if valid.all() or not valid.any():
         return np.where(valid, disp, np.nan)
-    out = fill_holes(np.where(valid, disp, np.nan)).astype(np.float64)
+    out = fill_rows(np.where(valid, disp, np.nan)).astype(np.float64)
     out[np.isnan(out)] = disp[valid].min()
     return out
 

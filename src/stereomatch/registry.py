@@ -1,13 +1,5 @@
-"""The one registry: method, cost and step names -> their specs, discovered through entry points.
-
-Methods register under the entry-point group ``stereomatch.methods``, costs under
-``stereomatch.costs``, cost-aggregation steps under ``stereomatch.aggregations`` and refinement
-steps under ``stereomatch.refinements``; each entry point names a
-:class:`~stereomatch.spec.MethodSpec`, :class:`~stereomatch.spec.CostSpec`,
-:class:`~stereomatch.spec.AggregationSpec` or :class:`~stereomatch.spec.RefinementSpec`. The
-built-ins register through this project's own ``pyproject.toml`` exactly as a third-party
-package would. A plugin that fails to load gives a one-line warning naming its package and is
-skipped; the others still work.
+"""The one registry: method, cost and step names -> their specs (discovered through entry points
+by :mod:`stereomatch.discovery`, whose lookups it re-exports), their options, and matching.
 
 :func:`match` checks the inputs and every option against its spec once, fills in the defaults
 and dispatches. :func:`check_options` is the same check without images (config validation).
@@ -16,15 +8,32 @@ and dispatches. :func:`check_options` is the same check without images (config v
 from __future__ import annotations
 
 import dataclasses
-import functools
-import warnings
 from collections.abc import Mapping
-from importlib import metadata
 from typing import Any
 
 import numpy as np
 
-from .spec import AggregationSpec, Cost, CostSpec, MethodSpec, Option, OptionError, RefinementSpec, Step
+from . import discovery
+from .discovery import (  # noqa: F401 - re-exported: the registry's lookups are discovery's
+    AGGREGATION_GROUP,
+    BUILTIN_PACKAGE,
+    COST_GROUP,
+    METHOD_GROUP,
+    REFINEMENT_GROUP,
+    _aggregations,
+    _costs,
+    _methods,
+    _refinements,
+    _reload,
+    aggregation_spec,
+    aggregation_specs,
+    bind_cost,
+    cost_spec,
+    cost_specs,
+    refinement_spec,
+    refinement_specs,
+)
+from .spec import MethodSpec, Option, OptionError
 
 __all__ = [
     "Option",
@@ -51,136 +60,32 @@ __all__ = [
     "refinement_specs",
 ]
 
-METHOD_GROUP = "stereomatch.methods"
-COST_GROUP = "stereomatch.costs"
-AGGREGATION_GROUP = "stereomatch.aggregations"
-REFINEMENT_GROUP = "stereomatch.refinements"
-
-
-#: The distribution whose entry points are the built-ins: a plugin may not take their names.
-BUILTIN_PACKAGE = "stereomatch"
-
-
-def _package(ep) -> str:
-    return ep.dist.name if ep.dist is not None else ep.value.split(":")[0]
-
-
-def _skip(group: str, name: str, package: str, why: str) -> None:
-    warnings.warn(f"stereomatch: skipping {group} plugin {name!r} from package {package!r}: {why}", RuntimeWarning,
-                  stacklevel=4)  # fmt: skip
-
-
-def _load(group: str, kind: type) -> dict:
-    # Built-ins first, so that a plugin that reuses a built-in's name is the one skipped,
-    # whatever order the entry points come in.
-    eps = sorted(metadata.entry_points(group=group), key=lambda ep: (_package(ep) != BUILTIN_PACKAGE, ep.name))
-    specs, owner = {}, {}
-    for ep in eps:
-        package = _package(ep)
-        if ep.name in specs:
-            why = (f"{ep.name!r} is a built-in name; choose another" if owner[ep.name] == BUILTIN_PACKAGE
-                   else f"{ep.name!r} is already registered by package {owner[ep.name]!r}")  # fmt: skip
-            _skip(group, ep.name, package, why)
-            continue
-        try:
-            spec = ep.load()
-            if not isinstance(spec, kind):
-                raise TypeError(f"{ep.value} is a {type(spec).__name__}, not a {kind.__name__}")
-            if spec.name != ep.name:
-                raise ValueError(f"entry point {ep.name!r} names a spec called {spec.name!r}")
-        except Exception as exc:  # a broken plugin must not take the built-ins down
-            first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-            _skip(group, ep.name, package, f"{type(exc).__name__}: {first}")
-            continue
-        if isinstance(spec, CostSpec) and not spec.lower_is_better:
-            _skip(group, ep.name, package, "the methods minimise costs; register a similarity as a dissimilarity")
-            continue
-        specs[spec.name], owner[spec.name] = spec, package
-    return dict(sorted(specs.items(), key=lambda kv: (kv[1].order, kv[0])))
-
-
-@functools.cache
-def _methods() -> dict[str, MethodSpec]:
-    return _load(METHOD_GROUP, MethodSpec)
-
-
-@functools.cache
-def _costs() -> dict[str, CostSpec]:
-    return _load(COST_GROUP, CostSpec)
-
-
-@functools.cache
-def _aggregations() -> dict[str, AggregationSpec]:
-    return _load(AGGREGATION_GROUP, AggregationSpec)
-
-
-@functools.cache
-def _refinements() -> dict[str, RefinementSpec]:
-    return _load(REFINEMENT_GROUP, RefinementSpec)
-
-
-def _reload() -> None:
-    """Forget the discovered specs (tests that add a plugin to ``sys.path``)."""
-    for cached in (_methods, _costs, _aggregations, _refinements):
-        cached.cache_clear()
-
-
 _NAMES = ("METHODS", "COSTS", "PAPER_METHODS", "PAPER_COSTS")
-
-
-def _names():
-    methods, costs = _methods(), _costs()
-    return (
-        tuple(methods),
-        tuple(costs),
-        tuple(m for m, s in methods.items() if s.paper),
-        tuple(c for c, s in costs.items() if s.paper),
-    )
 
 
 def __getattr__(name: str):
     # METHODS, COSTS, PAPER_METHODS, PAPER_COSTS: registered names, the paper's first in the
     # paper's order. Computed on first use, so importing the package loads no method module.
     if name in _NAMES:
-        return dict(zip(_NAMES, _names()))[name]
+        return dict(zip(_NAMES, discovery.names(_methods())))[name]
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-def _lookup(table: dict, kind: str, name: str):
-    try:
-        return table[name]
-    except KeyError:
-        raise KeyError(f"unknown {kind} {name!r}; choose from {list(table)}") from None
-
-
+# The method lookups read this module's ``_methods`` (a test registers a method by replacing it).
 def method_spec(method: str) -> MethodSpec:
     """The spec of a registered method (``KeyError`` naming the choices otherwise)."""
-    return _lookup(_methods(), "method", method)
+    return discovery.lookup(_methods(), "method", method)
 
 
-def cost_spec(cost: str) -> CostSpec:
-    """The spec of a registered cost (``KeyError`` naming the choices otherwise)."""
-    return _lookup(_costs(), "cost", cost)
+def method_specs() -> dict[str, MethodSpec]:
+    """Every registered method's spec, in listing order."""
+    return dict(_methods())
 
 
-def aggregation_spec(name: str) -> AggregationSpec:
-    """The spec of a registered aggregation step (``KeyError`` naming the choices otherwise)."""
-    return _lookup(_aggregations(), "aggregation step", name)
-
-
-def refinement_spec(name: str) -> RefinementSpec:
-    """The spec of a registered refinement step (``KeyError`` naming the choices otherwise)."""
-    return _lookup(_refinements(), "refinement step", name)
-
-
-def aggregation_specs() -> dict[str, AggregationSpec]:
-    """Every registered aggregation step, in listing order."""
-    return dict(_aggregations())
-
-
-def refinement_specs() -> dict[str, RefinementSpec]:
-    """Every registered refinement step, in listing order."""
-    return dict(_refinements())
+def accepted_costs(method: str) -> tuple[str, ...]:
+    """The registered costs that ``method`` runs with."""
+    spec = method_spec(method)
+    return tuple(c for c, cs in _costs().items() if spec.accepts(cs))
 
 
 def _shared_options() -> dict[str, tuple[str, Option]]:
@@ -192,16 +97,6 @@ def _shared_options() -> dict[str, tuple[str, Option]]:
             for key, opt in spec.options.items():
                 out.setdefault(key, (name, opt))
     return out
-
-
-def method_specs() -> dict[str, MethodSpec]:
-    """Every registered method's spec, in listing order."""
-    return dict(_methods())
-
-
-def cost_specs() -> dict[str, CostSpec]:
-    """Every registered cost's spec, in listing order."""
-    return dict(_costs())
 
 
 def post_options(spec: MethodSpec) -> dict[str, Option]:
@@ -231,12 +126,6 @@ def method_options(method: str) -> dict[str, Option]:
     for key, (_, opt) in _shared_options().items():
         opts.setdefault(key, _step_default(spec, key, opt))
     return opts
-
-
-def accepted_costs(method: str) -> tuple[str, ...]:
-    """The registered costs that ``method`` runs with."""
-    spec = method_spec(method)
-    return tuple(c for c, cs in _costs().items() if spec.accepts(cs))
 
 
 def check_options(
@@ -377,19 +266,6 @@ def seconds_needed(method: str, values: Mapping[str, Any], h: int, w: int, ndisp
 
 #: One stream of window-cost slices, seconds per GD (a BM run without its winner-takes-all).
 _SLICE_SECONDS_PER_GD = 5.0
-
-
-def bind_cost(cost: str, params: Mapping[str, Any]) -> Cost:
-    """A :class:`~stereomatch.spec.Cost` with the cost's own options taken from ``params``, and
-    the aggregation step that ``params["aggregation"]`` names (if any) with its options."""
-    spec = cost_spec(cost)
-    own = {k: params.get(k, opt.default) for k, opt in spec.options.items()}
-    name = params.get("aggregation") or "none"
-    step = None
-    if name != "none":
-        agg = aggregation_spec(name)
-        step = Step(agg, {k: params.get(k, opt.default) for k, opt in agg.options.items()})
-    return Cost(spec, own, step)
 
 
 def _check_pair(left, right, ndisp) -> tuple[np.ndarray, np.ndarray, int]:

@@ -27,75 +27,10 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from ..spec import AggregationSpec, Option, OptionError
+from ..spec import AggregationSpec, Option
+from ..support import MAX_ARM, arm_check, arms, arms_reference  # noqa: F401 - arms_reference re-exported
 
 __all__ = ["arms", "arms_reference", "aggregate_slice", "aggregate_reference", "prepare", "arm_check", "SPEC"]
-
-#: Arm order in the (4, H, W) arrays: left, right, up, down.
-LEFT, RIGHT, UP, DOWN = range(4)
-_STEPS = ((0, -1), (0, 1), (-1, 0), (1, 0))  # (dy, dx) of each arm
-
-
-def _features(view) -> np.ndarray:
-    v = np.asarray(view, np.float32)
-    return np.ascontiguousarray(v[None] if v.ndim == 2 else v)
-
-
-@numba.njit(cache=True, parallel=True, nogil=True)
-def _arms(img, tau, limit):  # pragma: no cover - compiled
-    nc, h, w = img.shape
-    out = np.zeros((4, h, w), np.int16)
-    for y in numba.prange(h):
-        for x in range(w):
-            for a in range(4):
-                dy = -1 if a == 2 else (1 if a == 3 else 0)
-                dx = -1 if a == 0 else (1 if a == 1 else 0)
-                n = 0
-                while n < limit:
-                    qy, qx = y + (n + 1) * dy, x + (n + 1) * dx
-                    if qy < 0 or qy >= h or qx < 0 or qx >= w:
-                        break
-                    similar = True
-                    for c in range(nc):
-                        if abs(img[c, qy, qx] - img[c, y, x]) >= tau:
-                            similar = False
-                            break
-                    if not similar:
-                        break
-                    n += 1
-                out[a, y, x] = n
-    return out
-
-
-#: Longest arm the (4, H, W) int16 arm maps hold, px.
-MAX_ARM = 32767
-
-
-def arms(view, intensity: float, limit: int) -> np.ndarray:
-    """The four arm lengths of every pixel: (4, H, W) int16, pixels, in the order left, right,
-    up, down (see the module docstring). ``view``: (H, W) or (C, H, W); ``intensity`` in the
-    view's units (grey levels); ``limit`` in [1, :data:`MAX_ARM`] pixels."""
-    if not 1 <= limit <= MAX_ARM:  # an int16 arm would wrap, and the sums read outside the image
-        raise ValueError(f"arm length {limit!r}: must be in [1, {MAX_ARM}] px")
-    return _arms(_features(view), np.float32(intensity), int(limit))
-
-
-def arms_reference(view, intensity: float, limit: int) -> np.ndarray:
-    """:func:`arms` in plain numpy: each arm grown while every step keeps the test true."""
-    img = _features(view)
-    nc, h, w = img.shape
-    out = np.zeros((4, h, w), np.int16)
-    alive = np.ones((4, h, w), bool)
-    ys, xs = np.mgrid[0:h, 0:w]
-    for n in range(1, limit + 1):
-        for a, (dy, dx) in enumerate(_STEPS):
-            qy, qx = ys + n * dy, xs + n * dx
-            inside = (qy >= 0) & (qy < h) & (qx >= 0) & (qx < w)
-            qyc, qxc = np.clip(qy, 0, h - 1), np.clip(qx, 0, w - 1)
-            diff = np.abs(img[:, qyc, qxc] - img).max(axis=0)
-            alive[a] &= inside & (diff < np.float32(intensity))
-            out[a] += alive[a]
-    return out
 
 
 @numba.njit(cache=True, parallel=True, nogil=True)
@@ -221,18 +156,6 @@ def prepare(left, right, cbca_intensity=20.0, cbca_arm=17, cbca_iterations=2):
         return aggregate_slice(c, al, ar, d, cbca_iterations, work)
 
     return aggregate
-
-
-def arm_check(key: str):
-    """A step's ``check`` (:class:`~stereomatch.spec.AggregationSpec`): the option ``key``, an
-    arm length, must be shorter than the image once its size is known."""
-
-    def check(values, shape, prefix) -> None:
-        arm = values[key]
-        if shape is not None and arm >= max(shape):
-            raise OptionError(f"{prefix}.{key}={arm!r}: arm longer than the {shape[1]}x{shape[0]} image")
-
-    return check
 
 
 SPEC = AggregationSpec(

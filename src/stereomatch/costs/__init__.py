@@ -139,7 +139,7 @@ def cost_slices(
         iterations: copy it to keep it.
     """
     if isinstance(cost, str):
-        from ..registry import bind_cost
+        from ..discovery import bind_cost
 
         cost = bind_cost(cost, params)
     elif params:

@@ -11,18 +11,12 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from ..directions import DIRECTIONS  # the 16 paths (shared with the fill step)
 from ..spec import Option, OptionError
 
 __all__ = ["DIRECTIONS", "REFINE", "REFINE_GRIDS", "OPTIONS", "PENALTIES", "PENALTY_GRIDS", "FINE_LEVELS",
            "penalties", "quantisation", "quantised_volume", "penalty2", "winners", "finish", "budgeted",
            "check_penalties"]  # fmt: skip
-
-#: Directions (dx, dy) of the 16 paths; the first 4 and 8 are the 4- and 8-path sets.
-DIRECTIONS = (
-    (1, 0), (-1, 0), (0, 1), (0, -1),
-    (1, 1), (-1, 1), (1, -1), (-1, -1),
-    (2, 1), (-2, 1), (2, -1), (-2, -1), (1, 2), (-1, 2), (1, -2), (-1, -2),
-)  # fmt: skip
 
 
 #: The semi-global methods' refinement (Hirschmüller 2008; Mei et al. 2011): the left-right

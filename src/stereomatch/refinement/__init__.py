@@ -9,8 +9,12 @@ background, mismatches from the median of the valid neighbours along 16 directio
 ``median``. ``subpixel`` (a parabola through the cost at d - 1, d, d + 1) is for methods that
 give integer disparities.
 
-Every step reads and updates one :class:`RefineState`: the map (NaN = invalid) and, for each
-invalid pixel, why it is invalid (:data:`OCCLUDED`, :data:`MISMATCHED` or :data:`INVALID`).
+Every step reads and updates one :class:`RefineState`: the map (NaN = invalid) and, for every
+pixel, its provenance: :data:`VALID` (the method's own disparity), why it is invalid
+(:data:`OCCLUDED`, :data:`MISMATCHED` or :data:`INVALID`), or that a step filled it and why it
+had been invalid (:data:`FILLED_OCCLUSION`, :data:`FILLED_MISMATCH`, :data:`FILLED_INVALID`).
+The labels survive every step: a pixel a step fills keeps its reason, one a later step removes
+again takes the new one.
 """
 
 from __future__ import annotations
@@ -21,10 +25,15 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["VALID", "OCCLUDED", "MISMATCHED", "INVALID", "RefineState", "run"]
+__all__ = ["VALID", "OCCLUDED", "MISMATCHED", "INVALID", "FILLED_OCCLUSION", "FILLED_MISMATCH", "FILLED_INVALID",
+           "FILLED", "RefineState", "run"]  # fmt: skip
 
-#: Labels of :attr:`RefineState.labels`.
+#: Labels of :attr:`RefineState.labels`: a valid disparity, or why a pixel is invalid.
 VALID, OCCLUDED, MISMATCHED, INVALID = 0, 1, 2, 3
+#: A pixel a step filled, with the reason it had been invalid (the invalid label + 3).
+FILLED_OCCLUSION, FILLED_MISMATCH, FILLED_INVALID = 4, 5, 6
+#: Invalid label -> the label of the same pixel once filled.
+FILLED = {OCCLUDED: FILLED_OCCLUSION, MISMATCHED: FILLED_MISMATCH, INVALID: FILLED_INVALID}
 
 
 @dataclasses.dataclass
@@ -38,7 +47,9 @@ class RefineState:
     labels : (H, W) ndarray of uint8
         :data:`VALID`, or why a pixel is invalid: :data:`OCCLUDED` (no right pixel sees it),
         :data:`MISMATCHED` (a wrong match: the left-right check or a filter removed it),
-        :data:`INVALID` (left invalid by the method).
+        :data:`INVALID` (left invalid by the method); or, for a pixel a step filled, the
+        reason it had been invalid (:data:`FILLED_OCCLUSION`, :data:`FILLED_MISMATCH`,
+        :data:`FILLED_INVALID`).
     left, right : (H, W) ndarray of float64
         The views the method matched.
     cost : stereomatch.spec.Cost
@@ -64,15 +75,26 @@ class RefineState:
         return cls(disp, labels, left, right, cost, ndisp, right_map)
 
     def replace(self, disp: np.ndarray) -> None:
-        """A step's new map in which it filled pixels: every pixel with a disparity is valid."""
+        """A step's new map in which it filled pixels: each filled pixel's label says it was
+        filled and why it had been invalid (:data:`FILLED`)."""
         self.disp = disp
-        self.labels[~np.isnan(disp)] = VALID
+        self.sync()
 
     def invalidate(self, mask: np.ndarray, label: int) -> None:
-        """Mark the valid pixels of ``mask`` invalid with ``label``."""
-        mask = mask & (self.labels == VALID)
+        """Mark the pixels of ``mask`` that have a disparity (their own or a filled one) invalid
+        with ``label``."""
+        mask = mask & ~np.isnan(self.disp)
         self.disp[mask] = np.nan
         self.labels[mask] = label
+
+    def sync(self) -> None:
+        """The labels after a step that wrote the map itself: a pixel it emptied is
+        :data:`INVALID`, a pixel it filled is ``FILLED[reason]``."""
+        empty = np.isnan(self.disp)
+        has_value = (self.labels == VALID) | (self.labels >= FILLED_OCCLUSION)
+        self.labels[empty & has_value] = INVALID
+        for invalid, filled in FILLED.items():
+            self.labels[~empty & (self.labels == invalid)] = filled
 
 
 def run(state: RefineState, steps: Sequence[str], values: dict, check: Callable | None = None) -> np.ndarray:
@@ -80,14 +102,14 @@ def run(state: RefineState, steps: Sequence[str], values: dict, check: Callable 
 
     ``check(step, disp) -> disp``, when given, sees each step's map as the step leaves it and
     returns it as float32 or raises (:func:`stereomatch.match` refuses a map that is not a
-    disparity map of the image, or has no valid pixel left, naming the step). Pixels a step
-    made invalid by writing NaN itself are labelled :data:`INVALID`."""
-    from ..registry import refinement_spec
+    disparity map of the image, or has no valid pixel left, naming the step). The labels follow
+    each step (:meth:`RefineState.sync`)."""
+    from ..discovery import refinement_spec
 
     for name in steps:
         spec = refinement_spec(name)
         spec.apply(state, **{k: values[k] for k in spec.options})
         if check is not None:
             state.disp = np.ascontiguousarray(check(name, state.disp), np.float32)
-        state.labels[np.isnan(state.disp) & (state.labels == VALID)] = INVALID
+        state.sync()
     return state.disp

@@ -20,7 +20,8 @@ from collections.abc import Sequence
 import numba
 import numpy as np
 
-from ..methods.semiglobal import DIRECTIONS
+from ..directions import DIRECTIONS
+from ..metrics import fill_rows  # the ``fill_directions`` 0 rule is the scoring's hole rule
 from ..spec import Option, OptionError, RefinementSpec
 from . import OCCLUDED
 
@@ -104,36 +105,6 @@ def fill_reference(disp, labels, directions: int = 16) -> np.ndarray:
         else:
             out[y, x] = np.float32(np.median(vals))
     return out
-
-
-@numba.njit(cache=True, parallel=True, nogil=True)
-def _fill_rows(disp):  # pragma: no cover - compiled
-    h, w = disp.shape
-    out = disp.copy()
-    for y in numba.prange(h):
-        left = np.empty(w, np.float32)
-        last = np.float32(np.nan)
-        for x in range(w):
-            if not np.isnan(disp[y, x]):
-                last = disp[y, x]
-            left[x] = last
-        last = np.float32(np.nan)
-        for x in range(w - 1, -1, -1):
-            if not np.isnan(disp[y, x]):
-                last = disp[y, x]
-            elif np.isnan(left[x]):
-                out[y, x] = last
-            elif np.isnan(last):
-                out[y, x] = left[x]
-            else:
-                out[y, x] = min(left[x], last)
-    return out
-
-
-def fill_rows(disp) -> np.ndarray:
-    """Invalid pixels filled with the smaller nearest valid disparity on their row (the
-    ``fill_directions`` 0 rule); (H, W) float32."""
-    return _fill_rows(np.ascontiguousarray(disp, np.float32))
 
 
 def apply(state, fill_directions):

@@ -1,7 +1,7 @@
 """Iterative region voting (Mei, Sun, Zhou, Jiao, Wang & Zhang, ICCV Workshops 2011, Sec. 2.4):
 an invalid pixel takes the disparity most of the valid pixels of its support region agree on.
 
-The support region is the cross-based one of :mod:`stereomatch.aggregation.cbca` on the left
+The support region is the cross-based one of :mod:`stereomatch.support` on the left
 view (arms bounded by ``vote_intensity`` and ``vote_arm``): the union, over p's vertical
 segment, of the horizontal segments. The valid disparities in it, rounded to integers, vote;
 the winner d* fills p when there are more than ``vote_min`` votes (Mei et al.'s τ_S, 20) and d*
@@ -15,8 +15,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from ..aggregation.cbca import MAX_ARM, arm_check, arms
 from ..spec import Option, RefinementSpec
+from ..support import MAX_ARM, arm_check, arms
 
 __all__ = ["vote", "vote_reference", "SPEC"]
 
@@ -65,7 +65,7 @@ def vote(disp, view, ndisp: int, intensity=20.0, arm=17, min_votes=20, ratio=0.4
 
 def vote_reference(disp, view, ndisp: int, intensity=20.0, arm=17, min_votes=20, ratio=0.4, iterations=5):
     """:func:`vote` in plain numpy, pixel by pixel (small inputs)."""
-    from ..aggregation.cbca import arms_reference
+    from ..support import arms_reference
 
     a = arms_reference(view, intensity, arm)
     cur = np.asarray(disp, np.float32).copy()
