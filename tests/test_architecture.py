@@ -171,3 +171,74 @@ def test_scoring_and_the_steps_share_nothing_but_the_base():
     for m in MODULES:
         if m.startswith("refinement"):
             assert not [t for t in _imports(m) if t.startswith("methods")], m
+
+
+# ---------------------------------------------------------------------------------------------
+# Options namespaced by their owner: no clashes, old spellings for one release, hooks private.
+# ---------------------------------------------------------------------------------------------
+def test_every_cost_and_step_option_is_namespaced_and_unique():
+    from stereomatch import discovery
+
+    owners = discovery.owners()  # raises on a clash
+    for m in registry.METHODS:
+        opts = registry.method_options(m)
+        for name, (owner, key, _) in registry.owned_options().items():
+            assert name == f"{owner}.{key}" and name in opts
+        own = registry.method_spec(m).options
+        assert not [k for k in own if "." in k], m  # a method's own options are bare
+        assert set(own).isdisjoint(registry.owned_options())
+    assert {"census", "cbca", "fill", "lr_check"} <= set(owners)
+
+
+@pytest.mark.parametrize(
+    "given, canonical",
+    [({"cbca_arm": 9}, {"cbca.arm": 9}), ({"cbca.arm": 9}, {"cbca.arm": 9}), ({"cbca": {"arm": 9}}, {"cbca.arm": 9}),
+     ({"speckle_range": 3.0}, {"speckle.range": 3.0}), ({"zero_mean": True}, {"ncc.zero_mean": True})],
+)  # fmt: skip
+def test_every_spelling_reaches_one_option(given, canonical):
+    import warnings
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        assert registry.normalize_options("sgm", given) == canonical
+    old = [k for k in given if "_" in k or k == "zero_mean"]
+    msgs = [str(w.message) for w in caught if issubclass(w.category, FutureWarning)]
+    assert len(msgs) == len(old) and all("\n" not in m and "is deprecated, write" in m for m in msgs)
+
+
+def test_one_option_given_twice_is_refused():
+    with pytest.raises(ValueError, match=r"options.sgm.cbca.arm: given twice"):
+        registry.normalize_options("sgm", {"cbca_arm": 9, "cbca.arm": 11})
+
+
+def test_a_test_hook_is_not_a_user_option():
+    assert "reference" in registry.method_options("bm") and "reference" not in registry.user_options("bm")
+    with pytest.raises(KeyError, match=r"\['reference'\] is a test hook, not an option"):
+        registry.check_options("bm", {"reference": True}, hooks=False)
+    from stereomatch.listing import describe
+
+    assert "    reference = " not in describe()
+
+
+def test_a_namespace_clash_between_packages_is_an_error_naming_both(tmp_path, monkeypatch):
+    """A plugin cost called ``fill`` would own ``fill.*`` like the refinement step: refused at
+    discovery, naming both packages."""
+    from stereomatch import discovery
+
+    site = tmp_path / "site"
+    info = site / "stereomatch_clash-0.1.0.dist-info"
+    info.mkdir(parents=True)
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: stereomatch-clash\nVersion: 0.1.0\n")
+    (info / "entry_points.txt").write_text("[stereomatch.costs]\nfill = stereomatch_clash:SPEC\n")
+    (site / "stereomatch_clash.py").write_text(
+        "from stereomatch.costs import sad\nimport dataclasses\nSPEC = dataclasses.replace(sad.SPEC, name='fill')\n"
+    )
+    monkeypatch.syspath_prepend(str(site))
+    registry._reload()
+    try:
+        with pytest.raises(ValueError, match=r"namespace 'fill' is taken twice: stereomatch.costs 'fill' of package "
+                                             r"'stereomatch-clash' and stereomatch.refinements 'fill' of package "
+                                             r"'stereomatch'"):  # fmt: skip
+            discovery.owners()
+    finally:
+        registry._reload()

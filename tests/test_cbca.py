@@ -79,13 +79,13 @@ def test_any_method_takes_the_step():
 @pytest.mark.parametrize(
     "opts, message",
     [
-        ({"aggregation": "cbca", "cbca_arm": 0}, "options.sgm.cbca_arm=0: must be int >= 1"),
-        ({"aggregation": "cbca", "cbca_arm": -3}, "options.sgm.cbca_arm=-3"),
-        ({"aggregation": "cbca", "cbca_arm": 80}, "options.sgm.cbca_arm=80: arm longer than the 40x30 image"),
-        ({"aggregation": "cbca", "cbca_intensity": 0.0}, "options.sgm.cbca_intensity=0.0"),
+        ({"aggregation": "cbca", "cbca_arm": 0}, "options.sgm.cbca.arm=0: must be int >= 1"),
+        ({"aggregation": "cbca", "cbca_arm": -3}, "options.sgm.cbca.arm=-3"),
+        ({"aggregation": "cbca", "cbca_arm": 80}, "options.sgm.cbca.arm=80: arm longer than the 40x30 image"),
+        ({"aggregation": "cbca", "cbca_intensity": 0.0}, "options.sgm.cbca.intensity=0.0"),
         ({"aggregation": "boxes"}, "options.sgm.aggregation='boxes'"),
-        ({"adcensus_lambda_ad": 0.0}, "options.sgm.adcensus_lambda_ad=0.0"),
-        ({"adcensus_lambda_census": -1.0}, "options.sgm.adcensus_lambda_census=-1.0"),
+        ({"adcensus_lambda_ad": 0.0}, "options.sgm.adcensus.lambda_ad=0.0"),
+        ({"adcensus_lambda_census": -1.0}, "options.sgm.adcensus.lambda_census=-1.0"),
     ],
 )
 def test_bad_aggregation_options_name_the_option(opts, message):

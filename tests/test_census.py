@@ -52,9 +52,9 @@ def test_census_window_options():
     img = np.random.default_rng(0).uniform(0, 255, (30, 40))
     d = match(img, np.roll(img, -3, axis=1), method="bm", cost="census", ndisp=6, census_window=[7, 9])
     assert (d[5:-5, 10:-5] == 3).mean() > 0.95
-    with pytest.raises(ValueError, match=r"options.bm.census_window=\[4, 4\]"):
+    with pytest.raises(ValueError, match=r"options.bm.census.window=\[4, 4\]"):
         match(img, img, method="bm", cost="census", ndisp=4, census_window=[4, 4])
-    with pytest.raises(ValueError, match=r"census_window=\[11, 11\]"):  # over 63 bits: not offered
+    with pytest.raises(ValueError, match=r"census.window=\[11, 11\]"):  # over 63 bits: not offered
         match(img, img, method="bm", cost="census", ndisp=4, census_window=[11, 11])
     small = img[:4, :40]
     with pytest.raises(ValueError, match="window larger than the 40x4 image"):
@@ -75,7 +75,7 @@ def test_declared_range_follows_the_window():
 def test_integer_volume_is_the_window_one_slices(rng, window):
     right = rng.uniform(0, 255, (16, 30))
     left = np.roll(right, 2, axis=1)
-    vol = census.integer_volume(left, right, 6, census_window=window)
+    vol = census.integer_volume(left, right, 6, window=window)
     generic = cost_volume(left, right, 6, "census", census_window=window)  # (D, H, W) float32
     assert vol.dtype == np.uint8 and np.array_equal(vol.transpose(2, 0, 1).astype(np.float32), generic)
 

@@ -100,8 +100,8 @@ def test_evaluate_bad_pfm(tmp_path, capsys):
 
 def test_methods_lists_every_option(capsys):
     from stereomatch import PAPER_METHODS as METHODS
-    from stereomatch import method_options
     from stereomatch.listing import option_table
+    from stereomatch.registry import user_options
 
     assert cli.main(["methods"]) == 0
     out = capsys.readouterr().out
@@ -111,9 +111,9 @@ def test_methods_lists_every_option(capsys):
             assert f"{name} = {default}" in out
     assert "steps: aggregation = 'none', refine = ()" in out
     assert "steps: aggregation = 'none', refine = ('lr_check', 'speckle', 'vote', 'fill', 'median')" in out  # sgm
-    for step in ("aggregation step cbca", "refinement step lr_check", "refinement step vote", "cbca_arm = 17"):
+    for step in ("aggregation step cbca", "refinement step lr_check", "refinement step vote", "cbca.arm = 17"):
         assert step in out
-    for key in method_options("bm"):
+    for key in user_options("bm"):
         assert key in out  # cost options appear with their cost
 
 

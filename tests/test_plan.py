@@ -84,10 +84,10 @@ def test_cli_plan_validates_like_the_workflow(tmp_path, capsys, text, message):
 @pytest.mark.parametrize(
     "method, opts, message",
     [
-        ("sgm", {"aggregation": "cbca", "cbca_arm": 0}, r"options.sgm.cbca_arm=0: must be int >= 1"),
+        ("sgm", {"aggregation": "cbca", "cbca_arm": 0}, r"options.sgm.cbca.arm=0: must be int >= 1"),
         ("bm", {"aggregation": "cbca", "cbca_arm": 500},
-         r"options.bm \(scene synthetic/slanted\).cbca_arm=500: arm longer than the 200x100 image"),
-        ("sgm", {"adcensus_lambda_census": 0.0}, r"options.sgm.adcensus_lambda_census=0.0"),
+         r"options.bm \(scene synthetic/slanted\).cbca.arm=500: arm longer than the 200x100 image"),
+        ("sgm", {"adcensus_lambda_census": 0.0}, r"options.sgm.adcensus.lambda_census=0.0"),
         ("bp", {"refine": ["lr_check", "smoothing"]}, r"options.bp.refine=\['lr_check', 'smoothing'\]: unknown step"),
         ("mgm", {"paths": 16}, r"options.mgm.paths=16"),
     ],

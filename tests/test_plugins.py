@@ -226,5 +226,5 @@ def test_plugin_refinement_step_is_registered_and_runs(plugin_path):
     left = np.roll(right, 5, axis=1)
     out = registry.match(left, right, method="bm", cost="sad", ndisp=12, refine=["lr_check", "erode", "fill"])
     assert not np.isnan(out).any() and np.mean(out[:, 20:] == 5) > 0.95
-    with pytest.raises(ValueError, match="options.bm.erode_width=-1"):
+    with pytest.raises(ValueError, match="options.bm.erode.width=-1"):
         registry.match(left, right, method="bm", cost="sad", ndisp=12, refine=["erode"], erode_width=-1)

@@ -165,11 +165,11 @@ def test_paper_methods_refine_nothing_by_default_and_semi_global_ones_do():
         ({"refine": ["lr_check", "smooth"]}, r"options.sgm.refine=\['lr_check', 'smooth'\]: unknown step 'smooth'; "
                                              r"steps: \['lr_check'"),
         ({"refine": ["fill", "fill"]}, "a step is listed twice"),
-        ({"refine": "fill", "fill_directions": 4}, "options.sgm.fill_directions=4: must be 0"),
-        ({"refine": ["median"], "median_size": 4}, "options.sgm.median_size=4: must be 3 or 5"),
-        ({"lr_threshold": -1}, "options.sgm.lr_threshold=-1"),
-        ({"speckle_size": -5}, "options.sgm.speckle_size=-5"),
-        ({"vote_arm": 0}, "options.sgm.vote_arm=0"),
+        ({"refine": "fill", "fill_directions": 4}, "options.sgm.fill.directions=4: must be 0"),
+        ({"refine": ["median"], "median_size": 4}, "options.sgm.median.size=4: must be 3 or 5"),
+        ({"lr_threshold": -1}, "options.sgm.lr_check.threshold=-1"),
+        ({"speckle_size": -5}, "options.sgm.speckle.size=-5"),
+        ({"vote_arm": 0}, "options.sgm.vote.arm=0"),
     ],
 )  # fmt: skip
 def test_bad_refinement_options_name_the_option(opts, message):
@@ -183,7 +183,7 @@ def test_bad_refinement_options_name_the_option(opts, message):
 def test_an_arm_longer_than_the_image_is_refused_once_the_size_is_known():
     img = np.random.default_rng(0).uniform(0, 255, (30, 40))
     check_options("sgm", {"vote_arm": 45}, cost="census")  # no size yet: nothing to compare with
-    with pytest.raises(ValueError, match="options.sgm.vote_arm=45: arm longer than the 40x30 image"):
+    with pytest.raises(ValueError, match="options.sgm.vote.arm=45: arm longer than the 40x30 image"):
         match(img, img, method="sgm", cost="census", ndisp=4, vote_arm=45)
 
 

@@ -139,7 +139,7 @@ def test_3_a_step_that_writes_nan_labels_it_invalid(bad_step):
 # 4 -------------------------------------------------------------------------------------------
 @pytest.mark.parametrize("value", [2048, 3000, 4096])
 def test_4_speckle_range_cannot_wrap(value):
-    with pytest.raises(ValueError, match=rf"options.sgm.speckle_range={value}: must be number >= 0 and <= 127.9"):
+    with pytest.raises(ValueError, match=rf"options.sgm.speckle.range={value}: must be number >= 0 and <= 127.9"):
         registry.check_options("sgm", {"speckle_range": value}, cost="census")
 
 
@@ -311,7 +311,8 @@ def test_18_a_corrupt_tune_cache_line_is_named(tmp_path, line):
 # 10 ------------------------------------------------------------------------------------------
 @pytest.mark.parametrize("key", ["cbca_arm", "vote_arm"])
 def test_10_an_arm_beyond_int16_is_refused(key):
-    with pytest.raises(ValueError, match=rf"options.crossbased.{key}=32800: must be int >= 1 and <= 32767"):
+    named = key.replace("_", ".")  # cbca_arm, the 0.3 spelling, is cbca.arm
+    with pytest.raises(ValueError, match=rf"options.crossbased.{named}=32800: must be int >= 1 and <= 32767"):
         registry.check_options("crossbased", {key: 32800}, cost="census")
     from stereomatch.aggregation.cbca import arms
 
@@ -401,8 +402,8 @@ def test_14_reproduction_of_a_run_without_paper_combinations():
 # 16, 17 ----------------------------------------------------------------------------------------
 @pytest.mark.parametrize(
     "opts, message",
-    [({"speckle_size": 3_000_000_000}, "options.sgm.speckle_size=3000000000: must be int >= 0, at most 2147483647"),
-     ({"vote_min": 10**20}, r"options.sgm.vote_min=100000000000000000000: must be int >= 0 and <= 1e\+06")],
+    [({"speckle_size": 3_000_000_000}, "options.sgm.speckle.size=3000000000: must be int >= 0, at most 2147483647"),
+     ({"vote_min": 10**20}, r"options.sgm.vote.min=100000000000000000000: must be int >= 0 and <= 1e\+06")],
 )  # fmt: skip
 def test_16_values_the_kernels_cannot_take_are_refused_at_the_check(opts, message):
     with pytest.raises(ValueError, match=message):
@@ -497,7 +498,7 @@ def test_15_local_scenes_are_checked_against_their_size_and_gt_divisor(tmp_path)
         pipeline_config.check(cfg, SCHEMA)
     cfg = _config(scenes=[{"dataset": "local", "scene": "Aloe", "gt_divisor": 3}], methods=["crossbased"],
                   costs=["census"], options={"crossbased": {"cbca_arm": 5000}}, **base)  # fmt: skip
-    with pytest.raises(ValueError, match=r"cbca_arm=5000: arm longer than the 80x60 image"):
+    with pytest.raises(ValueError, match=r"cbca.arm=5000: arm longer than the 80x60 image"):
         pipeline_config.check(cfg, SCHEMA)
     cfg = _config(scenes=[{"dataset": "local", "scene": "Aloe", "gt_divisor": float("nan")}], **base)
     with pytest.raises(ValueError, match=r"gt_divisor = nan: must be a number in \(0, 64\]"):

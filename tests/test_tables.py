@@ -184,6 +184,8 @@ def test_changed_options_compares_with_the_defaults_per_cost():
     from stereomatch import pipeline_config
 
     cfg = {"methods": ["bm"], "costs": ["sad", "ncc"], "defaults": "tuned", "options": {"bm": {"lr_threshold": 0.0}}}
-    assert pipeline_config.changed_options(cfg) == {"bm-sad": {"lr_threshold": 0.0}, "bm-ncc": {"lr_threshold": 0.0}}
+    # reported by the options' names (lr_threshold, the 0.3 spelling, is lr_check.threshold)
+    assert pipeline_config.changed_options(cfg) == {"bm-sad": {"lr_check.threshold": 0.0},
+                                                    "bm-ncc": {"lr_check.threshold": 0.0}}  # fmt: skip
     cfg["options"] = {}
     assert pipeline_config.changed_options(cfg) == {}

@@ -121,7 +121,7 @@ def _cmd_match(args) -> int:
     ndisp = preprocess.scale_ndisp(args.ndisp, args.scale)  # checked before any work
     _check_output(args.output)
     options = _parse_sets(args.set)
-    registry.check_options(args.method, options, cost=args.cost)  # before reading any image
+    registry.check_options(args.method, options, cost=args.cost, hooks=False)  # before reading any image
     left, right = io.read_pair(args.left, args.right)
     gl, gr = preprocess.preprocess_pair(left, right, args.scale)
     disp, seconds = timed_match(gl, gr, method=args.method, cost=args.cost, ndisp=ndisp, **options)
@@ -178,7 +178,7 @@ def _cmd_tune(args) -> int:
     from .registry import check_options
 
     fixed = _parse_sets(args.set)
-    check_options(args.method, fixed, cost=args.cost)
+    check_options(args.method, fixed, cost=args.cost, hooks=False)
     if args.json:
         _check_output(args.json)
     if args.split and args.scene_dirs:

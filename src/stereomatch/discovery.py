@@ -38,6 +38,7 @@ __all__ = [
     "refinement_specs",
     "accepted_costs",
     "bind_cost",
+    "own_values",
     "names",
     "lookup",
 ]
@@ -87,7 +88,36 @@ def _load(group: str, kind: type) -> dict:
             _skip(group, ep.name, package, "the methods minimise costs; register a similarity as a dissimilarity")
             continue
         specs[spec.name], owner[spec.name] = spec, package
+        PACKAGES[(group, spec.name)] = package
     return dict(sorted(specs.items(), key=lambda kv: (kv[1].order, kv[0])))
+
+
+#: (entry-point group, name) -> the distribution that registered it.
+PACKAGES: dict[tuple[str, str], str] = {}
+
+
+@functools.cache
+def owners() -> dict[str, Any]:
+    """Namespace -> spec of every registered cost, aggregation step and refinement step: their
+    options are ``<name>.<key>``, so a name must be one thing's. A clash is an error naming both
+    packages (``ValueError``), as is a former spelling (``legacy``) two of them claim."""
+    out: dict[str, Any] = {}
+    where: dict[str, str] = {}
+    old: dict[str, str] = {}
+    for group, table in ((COST_GROUP, _costs()), (AGGREGATION_GROUP, _aggregations()),
+                         (REFINEMENT_GROUP, _refinements())):  # fmt: skip
+        for name, spec in table.items():
+            here = f"{group} {name!r} of package {PACKAGES.get((group, name), '?')!r}"
+            if name in out:
+                raise ValueError(f"stereomatch: option namespace {name!r} is taken twice: {where[name]} and {here}; "
+                                 "uninstall one, or rename it")  # fmt: skip
+            out[name], where[name] = spec, here
+            for legacy in spec.legacy:
+                if legacy in old:
+                    raise ValueError(f"stereomatch: former option name {legacy!r} is claimed twice: {old[legacy]} "
+                                     f"and {here}")  # fmt: skip
+                old[legacy] = here
+    return out
 
 
 @functools.cache
@@ -112,7 +142,8 @@ def _refinements() -> dict[str, RefinementSpec]:
 
 def _reload() -> None:
     """Forget the discovered specs (tests that add a plugin to ``sys.path``)."""
-    for cached in (_methods, _costs, _aggregations, _refinements):
+    PACKAGES.clear()
+    for cached in (_methods, _costs, _aggregations, _refinements, owners):
         cached.cache_clear()
 
 
@@ -181,14 +212,38 @@ def accepted_costs(method: str) -> tuple[str, ...]:
     return tuple(c for c, cs in _costs().items() if spec.accepts(cs))
 
 
+def own_values(spec, params: Mapping[str, Any], warn: bool = True) -> dict[str, Any]:
+    """A cost's or step's own option values (by their keys in ``spec.options``) from ``params``:
+    its namespaced names (``census.window``, what :func:`stereomatch.registry.check_options`
+    returns), else a mapping under its name (``census={"window": ...}``), else its former flat
+    spelling (``census_window``, with a deprecation warning), else the bare key; the default
+    where none is given."""
+    nested = params.get(spec.name) if isinstance(params.get(spec.name), Mapping) else {}
+    old = {key: name for name, key in spec.legacy.items()}
+    out = {}
+    for k, opt in spec.options.items():
+        if f"{spec.name}.{k}" in params:
+            out[k] = params[f"{spec.name}.{k}"]
+        elif k in nested:
+            out[k] = nested[k]
+        elif k in old and old[k] in params:
+            if warn and old[k] != k:
+                warnings.warn(f"stereomatch: option {old[k]!r} is deprecated, write {spec.name + '.' + k!r}",
+                              FutureWarning, stacklevel=3)  # fmt: skip
+            out[k] = params[old[k]]
+        else:
+            out[k] = params.get(k, opt.default)
+    return out
+
+
 def bind_cost(cost: str, params: Mapping[str, Any]) -> Cost:
-    """A :class:`~stereomatch.spec.Cost` with the cost's own options taken from ``params``, and
-    the aggregation step that ``params["aggregation"]`` names (if any) with its options."""
+    """A :class:`~stereomatch.spec.Cost` with the cost's own options taken from ``params``
+    (:func:`own_values`), and the aggregation step that ``params["aggregation"]`` names (if
+    any) with its options."""
     spec = cost_spec(cost)
-    own = {k: params.get(k, opt.default) for k, opt in spec.options.items()}
     name = params.get("aggregation") or "none"
     step = None
     if name != "none":
         agg = aggregation_spec(name)
-        step = Step(agg, {k: params.get(k, opt.default) for k, opt in agg.options.items()})
-    return Cost(spec, own, step)
+        step = Step(agg, own_values(agg, params))
+    return Cost(spec, own_values(spec, params), step)

@@ -32,6 +32,7 @@ def option_table(method: str) -> list[tuple[str, str, str, str]]:
     return [
         (k, _default_text(spec, k, o), o.allowed(), o.doc + (f" [{o.unit}]" if o.unit else ""))
         for k, o in spec.options.items()
+        if not o.hook
     ]
 
 
@@ -52,12 +53,12 @@ def describe(markdown: bool = False) -> str:
     if markdown:
         lines += ["| cost | summary | range | options |", "|---|---|---|---|"]
         for c, cs in cost_specs().items():
-            opts = ", ".join(f"`{k}={o.default!r}`" for k, o in cs.options.items()) or "—"
+            opts = ", ".join(f"`{c}.{k}={o.default!r}`" for k, o in cs.options.items()) or "—"
             lines.append(f"| `{c}` | {cs.summary} | [{cs.nominal_range()[0]:g}, {cs.nominal_range()[1]:g}] | {opts} |")
         lines.append("")
         lines += ["| step | kind | summary | options |", "|---|---|---|---|"]
         for kind, n, st in _steps():
-            opts = ", ".join(f"`{k}={o.default!r}`" for k, o in st.options.items()) or "—"
+            opts = ", ".join(f"`{n}.{k}={o.default!r}`" for k, o in st.options.items()) or "—"
             lines.append(f"| `{n}` | {kind} | {st.summary} | {opts} |")
         lines.append("")
         for m, spec in method_specs().items():
@@ -71,10 +72,10 @@ def describe(markdown: bool = False) -> str:
             lines += ["", f"Step defaults: {_post_summary(spec)}.", ""]
         return "\n".join(lines).rstrip() + "\n"
     for c, cs in cost_specs().items():
-        opts = "".join(f"; {k} = {o.default!r}" for k, o in cs.options.items())
+        opts = "".join(f"; {c}.{k} = {o.default!r}" for k, o in cs.options.items())
         lines.append(f"cost {c}: {cs.summary}{opts}")
     for kind, n, st in _steps():
-        opts = "".join(f"; {k} = {o.default!r}" for k, o in st.options.items())
+        opts = "".join(f"; {n}.{k} = {o.default!r}" for k, o in st.options.items())
         lines.append(f"{kind} step {n}: {st.summary}{opts}")
     lines.append("")
     for m, spec in method_specs().items():

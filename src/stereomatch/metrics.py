@@ -91,7 +91,7 @@ def _fill_rows(disp):  # pragma: no cover - compiled
 def fill_rows(disp) -> np.ndarray:
     """Invalid (NaN) pixels of (H, W) ``disp`` filled with the smaller nearest valid disparity on
     their row, the background (the hole rule of :func:`densify`; the ``fill`` step offers it as
-    ``fill_directions: 0``); (H, W) float32, NaN where a row has no valid pixel."""
+    ``fill.directions: 0``); (H, W) float32, NaN where a row has no valid pixel."""
     return _fill_rows(np.ascontiguousarray(disp, np.float32))
 
 

@@ -129,8 +129,13 @@ def _scenes(cfg: Mapping) -> dict[str, dict]:
 def job_options(cfg: Mapping, method: str, cost: str) -> dict:
     """Options of a match job: the ``defaults`` preset's for (method, cost), then the config's."""
     from .presets import preset_options
+    from .registry import normalize_options
 
-    return {**preset_options(cfg["defaults"], method, cost), **cfg["options"].get(method, {})}
+    preset, own = preset_options(cfg["defaults"], method, cost), cfg["options"].get(method, {})
+    try:  # one spelling per option, so that the config's value replaces the preset's
+        return {**normalize_options(method, preset), **normalize_options(method, own)}
+    except (KeyError, ValueError):  # reported by the option check
+        return {**preset, **own}
 
 
 def changed_options(cfg: Mapping) -> dict[str, dict]:
@@ -217,12 +222,12 @@ def _check_options(cfg: Mapping, scenes: Mapping, errors: list) -> None:
 
     for m in cfg["methods"]:
         opts = cfg["options"].get(m, {})
-        if not attempt(registry.check_options, m, opts):
+        if not attempt(registry.check_options, m, opts, hooks=False):
             continue
         for c in cfg["costs"]:
             if not registry.method_spec(m).accepts(registry.cost_spec(c)):
                 continue
-            if not attempt(registry.check_options, m, job_options(cfg, m, c), cost=c):
+            if not attempt(registry.check_options, m, job_options(cfg, m, c), cost=c, hooks=False):
                 continue
             for key, entry in scenes.items():
                 size = working_size(entry, cfg, exact=True)
@@ -371,6 +376,6 @@ def _partial_checks(cfg, errors: list) -> None:
     for m, opts in cfg["options"].items():
         if m in registry.METHODS and isinstance(opts, dict):
             try:
-                registry.check_options(m, opts)
+                registry.check_options(m, opts, hooks=False)
             except (KeyError, ValueError) as exc:
                 errors.append("config key " + (exc.args[0] if exc.args else str(exc)))

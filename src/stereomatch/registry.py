@@ -8,6 +8,7 @@ and dispatches. :func:`check_options` is the same check without images (config v
 from __future__ import annotations
 
 import dataclasses
+import warnings
 from collections.abc import Mapping
 from typing import Any
 
@@ -48,6 +49,10 @@ __all__ = [
     "cost_spec",
     "bind_cost",
     "check_options",
+    "normalize_options",
+    "owned_options",
+    "legacy_names",
+    "user_options",
     "memory_needed",
     "seconds_needed",
     "accepted_costs",
@@ -88,14 +93,74 @@ def accepted_costs(method: str) -> tuple[str, ...]:
     return tuple(c for c, cs in _costs().items() if spec.accepts(cs))
 
 
-def _shared_options() -> dict[str, tuple[str, Option]]:
-    """Every cost's and every step's own options: key -> (owner name, option). Every method
-    accepts them."""
-    out: dict[str, tuple[str, Option]] = {}
-    for group in (_costs(), _aggregations(), _refinements()):
-        for name, spec in group.items():
-            for key, opt in spec.options.items():
-                out.setdefault(key, (name, opt))
+def _owners() -> dict[str, Any]:
+    """Namespace -> spec of every registered cost and step (their options are ``<name>.<key>``;
+    :func:`stereomatch.discovery.owners` refuses two of them with one name)."""
+    return discovery.owners()
+
+
+def owned_options() -> dict[str, tuple[str, str, Option]]:
+    """Every cost's and every step's own options, namespaced by their owner:
+    ``"<owner>.<key>"`` -> (owner, key, option). Every method accepts them."""
+    return {f"{name}.{key}": (name, key, opt) for name, spec in _owners().items() for key, opt in spec.options.items()}
+
+
+def legacy_names() -> dict[str, str]:
+    """The 0.3 flat spellings (``cbca_arm``, ``speckle_range``, ``zero_mean``) -> the namespaced
+    names; accepted for one release with a deprecation warning."""
+    return {old: f"{name}.{key}" for name, spec in _owners().items() for old, key in spec.legacy.items()}
+
+
+def _own(values: Mapping[str, Any], owner: str) -> dict[str, Any]:
+    """An owner's values by their own keys (``cbca.arm`` -> ``arm``)."""
+    spec = _owners()[owner]
+    return {k: values[f"{owner}.{k}"] for k in spec.options}
+
+
+def normalize_options(method: str, options: Mapping[str, Any], prefix: str | None = None) -> dict[str, Any]:
+    """``options`` as a user writes them -> keyed by the names :func:`method_options` lists.
+
+    Accepted: a method's own option (``window``), an owner's namespaced one (``census.window``),
+    an owner's mapping of its options (``cbca: {arm: 9}`` in a config, ``cbca={"arm": 9}`` in
+    Python; not where the method has an option of that name), and for one release the former
+    flat spelling (``census_window``: a one-line ``FutureWarning``, which Python shows by default, naming the new name).
+
+    Raises
+    ------
+    KeyError
+        Unknown option(s), naming them and the method's options.
+    OptionError
+        The same option given twice (two spellings).
+    """
+    spec = method_spec(method)
+    prefix = prefix or f"options.{method}"
+    known = method_options(method)
+    legacy = legacy_names()
+    owners = _owners()
+    out: dict[str, Any] = {}
+    unknown: list[str] = []
+
+    def put(name, value, written):
+        if name in out:
+            raise OptionError(f"{prefix}.{name}: given twice (as {written!r} too); give it once")
+        out[name] = value
+
+    for key, value in options.items():
+        if key in known:
+            put(key, value, key)
+        elif key in owners and key not in spec.options and isinstance(value, Mapping):
+            for k, v in value.items():
+                name = f"{key}.{k}"
+                put(name, v, f"{key}: {{{k}: ...}}") if name in known else unknown.append(name)
+        elif key in legacy:
+            warnings.warn(f"stereomatch: option {key!r} is deprecated, write {legacy[key]!r} (the old spelling "
+                          "goes in the next release)", FutureWarning, stacklevel=3)  # fmt: skip
+            put(legacy[key], value, key)
+        else:
+            unknown.append(key)
+    if unknown:
+        raise KeyError(f"{prefix}: unknown option(s) {sorted(unknown)} for method {method!r}; options: "
+                       f"{sorted(k for k, o in known.items() if not o.hook)}")  # fmt: skip
     return out
 
 
@@ -118,14 +183,21 @@ def _step_default(spec: MethodSpec, key: str, opt: Option) -> Option:
 
 
 def method_options(method: str) -> dict[str, Option]:
-    """Every option ``method`` accepts with its default: its own, the costs', post-processing."""
+    """Every option ``method`` accepts with its default: its own (test hooks included), the step
+    options ``aggregation`` and ``refine``, and every cost's and step's namespaced options."""
     spec = method_spec(method)
     opts = dict(spec.options)
     for key, opt in post_options(spec).items():
         opts.setdefault(key, opt)
-    for key, (_, opt) in _shared_options().items():
+    for key, (_, _, opt) in owned_options().items():
         opts.setdefault(key, _step_default(spec, key, opt))
     return opts
+
+
+def user_options(method: str) -> dict[str, Option]:
+    """:func:`method_options` without the test hooks: what a config, the CLI and the listings
+    offer."""
+    return {k: o for k, o in method_options(method).items() if not o.hook}
 
 
 def check_options(
@@ -135,8 +207,10 @@ def check_options(
     cost: str | None = None,
     shape: tuple[int, int] | None = None,
     prefix: str | None = None,
+    hooks: bool = True,
 ) -> dict:
-    """Check option values against the specs; return all options with defaults filled in.
+    """Check option values against the specs; return all options with defaults filled in, keyed
+    by the names :func:`method_options` lists (namespaced ones for the costs' and steps').
 
     Parameters
     ----------
@@ -149,6 +223,8 @@ def check_options(
         The image size, once known: windows must be smaller than the image.
     prefix : str, optional
         Where the values come from, for messages (default ``options.<method>``).
+    hooks : bool
+        Accept the test hooks (``reference``); a config and the CLI pass False.
 
     Raises
     ------
@@ -160,9 +236,12 @@ def check_options(
     spec = method_spec(method)
     prefix = prefix or f"options.{method}"
     known = method_options(method)
-    unknown = sorted(set(options) - set(known))
-    if unknown:
-        raise KeyError(f"{prefix}: unknown option(s) {unknown} for method {method!r}; options: {sorted(known)}")
+    options = normalize_options(method, options, prefix)
+    if not hooks:
+        given = sorted(k for k in options if known[k].hook)
+        if given:
+            raise KeyError(f"{prefix}: {given} is a test hook, not an option; options: "
+                           f"{sorted(user_options(method))}")  # fmt: skip
     per_cost = spec.cost_values(cost)
     values = {
         k: opt.check(options[k], f"{prefix}.{k}") if k in options else per_cost.get(k, opt.default)
@@ -188,20 +267,15 @@ def check_options(
     steps = [refinement_spec(r) for r in values["refine"]]
     if values["aggregation"] != "none":
         steps.append(aggregation_spec(values["aggregation"]))
-    for step in steps:
+    for step in steps:  # each step checks its own values, named by their namespace
         if step.check is not None:
-            step.check(values, shape, prefix)
+            step.check(_own(values, step.name), shape, f"{prefix}.{step.name}")
     if shape is not None:
         # the windows that will be used: the method's, its cost's and its steps' (another cost's
         # unused window must not refuse a small image)
         used = dict(spec.options)
-        if cost is not None:
-            used.update(cost_spec(cost).options)
-        else:
-            for c in accepted_costs(method):
-                used.update(cost_spec(c).options)
-        for step in steps:
-            used.update(step.options)
+        for owner in [*((cost,) if cost is not None else accepted_costs(method)), *(st.name for st in steps)]:
+            used.update({f"{owner}.{k}": o for k, o in _owners()[owner].options.items()})
         for k, opt in used.items():
             widest = opt.widest_window(values[k])
             if widest and widest // 2 >= min(shape):
@@ -382,4 +456,5 @@ def match(left: np.ndarray, right: np.ndarray, *, method: str, cost: str, ndisp:
         return _checked_result(out, f"refinement step {step!r} (after method {method!r})", left.shape, ndisp)
 
     state = RefineState.start(disp, left, right, bound, ndisp, right_view)
-    return np.ascontiguousarray(run(state, values["refine"], values, check=checked), dtype=np.float32)
+    steps = {r: _own(values, r) for r in values["refine"]}
+    return np.ascontiguousarray(run(state, list(steps), steps, check=checked), dtype=np.float32)

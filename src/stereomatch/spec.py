@@ -62,6 +62,10 @@ class Option:
         Unit of the value ('' for none).
     nullable : bool
         Accept ``None`` even when the default is not None (an option that can be switched off).
+    hook : bool
+        A test hook (``reference``: the plain-numpy path of a compiled kernel): accepted by
+        :func:`stereomatch.match`, but not a user option — not listed, not tuned, refused in a
+        config and by the CLI's ``--set``.
     """
 
     default: Any
@@ -73,6 +77,7 @@ class Option:
     choices: tuple | None = None
     unit: str = ""
     nullable: bool = False
+    hook: bool = False
 
     def allowed(self) -> str:
         """The allowed values in words (for errors and the generated option tables)."""
@@ -210,7 +215,11 @@ class CostSpec:
         pixel-cost volume at once in a disparity-last layout, for integer costs that can build
         it faster than slice by slice; must equal the window-1 slices.
     options : mapping of str to Option
-        The cost's own options (e.g. NCC's ``zero_mean``), accepted by every method.
+        The cost's own options (e.g. NCC's ``zero_mean``), accepted by every method under the
+        cost's namespace (``ncc.zero_mean``; see :mod:`stereomatch.registry`).
+    legacy : mapping of str to str
+        Former flat spellings of the options -> their keys here (``cbca_arm`` -> ``arm``): accepted
+        for one release with a one-line deprecation warning.
     paper : bool
         One of the paper's three costs (Table 3 and the claims use these only).
     order : int
@@ -228,6 +237,7 @@ class CostSpec:
     integer: bool = False
     integer_volume: Callable[..., np.ndarray] | None = None
     options: Mapping[str, Option] = dataclasses.field(default_factory=dict)
+    legacy: Mapping[str, str] = dataclasses.field(default_factory=dict)
     paper: bool = False
     order: int = 100
 
@@ -260,12 +270,17 @@ class AggregationSpec:
         disparity d (left (y, x) against right (y, x - d)). A mean over a support region keeps
         the cost's declared range.
     options : mapping of str to Option
-        The step's own options (accepted by every method).
+        The step's own options (accepted by every method, under the step's namespace:
+        ``cbca.arm``).
+    legacy : mapping of str to str
+        Former flat spellings of the options -> their keys here (``cbca_arm`` -> ``arm``): accepted
+        for one release with a one-line deprecation warning.
     memory : callable
         ``memory(h, w) -> bytes`` the step holds besides the slices.
     check : callable, optional
-        ``check(values, shape, prefix)``: checks of the options against each other and, with
-        ``shape`` (H, W) known, against the image.
+        ``check(values, shape, prefix)``: checks of the step's own options (``values`` keyed by
+        their keys here, ``prefix`` the namespace to name them by: ``options.sgm.cbca``) against
+        each other and, with ``shape`` (H, W) known, against the image.
     seconds_per_gd : float
         Runtime per 1e9 H W ndisp slice cells aggregated, on one core of the reference machine
         (the time model of :func:`stereomatch.registry.seconds_needed`).
@@ -277,6 +292,7 @@ class AggregationSpec:
     summary: str
     prepare: Callable[..., Callable[[int, np.ndarray], np.ndarray]]
     options: Mapping[str, Option] = dataclasses.field(default_factory=dict)
+    legacy: Mapping[str, str] = dataclasses.field(default_factory=dict)
     memory: Callable[[int, int], int] = lambda h, w: 0
     check: Callable[[Mapping[str, Any], tuple[int, int] | None, str], None] | None = None
     seconds_per_gd: float = 0.0
@@ -298,7 +314,11 @@ class RefinementSpec:
         :class:`stereomatch.refinement.RefineState` (the map, its invalid-pixel labels, the
         views, the bound cost and the right view's map on demand).
     options : mapping of str to Option
-        The step's own options (accepted by every method).
+        The step's own options (accepted by every method, under the step's namespace:
+        ``fill.directions``).
+    legacy : mapping of str to str
+        Former flat spellings of the options -> their keys here (``cbca_arm`` -> ``arm``): accepted
+        for one release with a one-line deprecation warning.
     check : callable, optional
         ``check(values, shape, prefix)`` as for :class:`AggregationSpec`.
     reads_costs : bool
@@ -321,6 +341,7 @@ class RefinementSpec:
     summary: str
     apply: Callable[..., None]
     options: Mapping[str, Option] = dataclasses.field(default_factory=dict)
+    legacy: Mapping[str, str] = dataclasses.field(default_factory=dict)
     check: Callable[[Mapping[str, Any], tuple[int, int] | None, str], None] | None = None
     reads_costs: bool = False
     needs_right_map: bool = False

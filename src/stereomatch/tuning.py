@@ -224,7 +224,9 @@ def tune(method: str, cost: str, scenes: Sequence[TuneScene], *, space: Mapping[
         if n < MIN_KNOWN:
             raise ValueError(f"scene {s.name}: {n} non-occluded pixels with known ground truth, fewer than the "
                              f"{MIN_KNOWN} the objective needs")  # fmt: skip
-    fixed = dict(fixed or {})
+    from .registry import normalize_options
+
+    fixed = normalize_options(method, dict(fixed or {}))  # one spelling per option (cbca.arm)
     # a parameter the caller fixes is not searched (``tune --set window=9``)
     space = {k: g for k, g in dict(space or space_of(method, cost)).items() if k not in fixed}
     if not space:

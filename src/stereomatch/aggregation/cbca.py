@@ -5,15 +5,15 @@ edge, aggregated in O(1) per pixel with integral images.
 Arms follow Zhang et al.'s single-threshold rule, not Mei et al.'s two-threshold rule with its
 neighbour test (AD-Census, 2011). From pixel p, the arm towards one of the four neighbours'
 directions e is the number of consecutive pixels q = p + i e (i = 1, 2, ...) with
-``max_c |I_c(q) - I_c(p)| < cbca_intensity`` (the largest difference over the feature channels;
-one channel for gray views), at most ``cbca_arm`` pixels and inside the image. Arms are computed on both views.
+``max_c |I_c(q) - I_c(p)| < cbca.intensity`` (the largest difference over the feature channels;
+one channel for gray views), at most ``cbca.arm`` pixels and inside the image. Arms are computed on both views.
 
 Support region at disparity d (Zhang et al.'s combined region). p = (y, x) in the left view
 matches p' = (y, x - d) in the right (column 0 where x - d < 0, as the cost slices do). Each arm
 is the smaller of p's and p''s. The region is the union, over the pixels q of p's vertical
 segment, of q's horizontal segments; its aggregated cost is the mean of the slice over the
 region (so the cost keeps its declared range). Two passes of running sums: along the rows
-(horizontal segments), then along the columns (p's vertical segment). ``cbca_iterations``
+(horizontal segments), then along the columns (p's vertical segment). ``cbca.iterations``
 repeats the aggregation on its own output, alternating the order (vertical segments first on
 odd passes), as Mei et al. do (they use 4 passes).
 
@@ -146,14 +146,14 @@ def aggregate_reference(c, arms_left, arms_right, d: int, iterations: int = 1) -
     return cur.astype(np.float32)
 
 
-def prepare(left, right, cbca_intensity=20.0, cbca_arm=17, cbca_iterations=2):
+def prepare(left, right, intensity=20.0, arm=17, iterations=2):
     """The aggregation of :class:`~stereomatch.spec.AggregationSpec`: arms of both views once,
     then ``aggregate(d, C_d)`` per slice."""
-    al, ar = arms(left, cbca_intensity, cbca_arm), arms(right, cbca_intensity, cbca_arm)
+    al, ar = arms(left, intensity, arm), arms(right, intensity, arm)
     work = _Workspace(*al.shape[1:])
 
     def aggregate(d, c):
-        return aggregate_slice(c, al, ar, d, cbca_iterations, work)
+        return aggregate_slice(c, al, ar, d, iterations, work)
 
     return aggregate
 
@@ -163,7 +163,7 @@ SPEC = AggregationSpec(
     summary="cross-based aggregation (Zhang et al. 2009): mean over colour-bounded upright crosses",
     prepare=prepare,
     options={
-        "cbca_intensity": Option(
+        "intensity": Option(
             20.0,
             "cbca only: largest intensity difference inside an arm (exclusive)",
             kind="float",
@@ -171,13 +171,15 @@ SPEC = AggregationSpec(
             lo_open=True,
             unit="grey levels",
         ),
-        "cbca_arm": Option(17, "cbca only: longest arm", kind="int", lo=1, hi=MAX_ARM, unit="px"),
-        "cbca_iterations": Option(
+        "arm": Option(17, "cbca only: longest arm", kind="int", lo=1, hi=MAX_ARM, unit="px"),
+        "iterations": Option(
             2, "cbca only: passes, alternating horizontal-first and vertical-first", kind="int", lo=1, hi=8
         ),
     },  # fmt: skip
     memory=lambda h, w: 16 * h * w + 28 * h * w,  # two (4, H, W) int16 arm sets; sums, counts, output
-    check=arm_check("cbca_arm"),
+    check=arm_check("arm"),
     seconds_per_gd=250.0,  # measured ~300 s/GD on a loaded 2-core machine (400 x 300 x 64)
+    # the 0.3 spellings, deprecated
+    legacy={"cbca_intensity": "intensity", "cbca_arm": "arm", "cbca_iterations": "iterations"},
     order=1,
 )

@@ -1,7 +1,7 @@
 """AD-Census (Mei, Sun, Zhou, Jiao, Wang, Zhang, ICCV Workshops 2011): absolute difference and
 census, each mapped by ``rho(c, lam) = 1 - exp(-c / lam)`` and summed.
 
-    C(p, d) = rho(|I_L(p) - I_R(p - d)|, adcensus_lambda_ad) + rho(Hamming(p, p - d), adcensus_lambda_census)
+    C(p, d) = rho(|I_L(p) - I_R(p - d)|, adcensus.lambda_ad) + rho(Hamming(p, p - d), adcensus.lambda_census)
 
 The absolute difference keeps thin structure and repetitive texture apart where census alone
 blurs them; census survives the radiometric changes (gain, bias, exposure) that break AD; the
@@ -20,15 +20,14 @@ from . import _abs_diff_shifted, combine, prepare_gray
 from .census import WINDOWS, codes, hamming_slice
 
 
-def slices(left, right, ndisp, windows, weights, adcensus_window=(9, 7), adcensus_lambda_ad=10.0,
-           adcensus_lambda_census=30.0):  # fmt: skip
+def slices(left, right, ndisp, windows, weights, window=(9, 7), lambda_ad=10.0, lambda_census=30.0):
     """Window means of the AD-Census pixel cost (see :func:`stereomatch.costs.cost_slices`)."""
     lg, rg, windows, weights = prepare_gray(left, right, windows, weights, "adcensus")
-    cl, cr = codes(lg, rg, adcensus_window)
+    cl, cr = codes(lg, rg, window)
     ad = np.empty(lg.shape, np.float32)
     ham = np.empty(lg.shape, np.float32)
     acc = np.empty(lg.shape, np.float32)
-    k_ad, k_c = np.float32(-1.0 / adcensus_lambda_ad), np.float32(-1.0 / adcensus_lambda_census)
+    k_ad, k_c = np.float32(-1.0 / lambda_ad), np.float32(-1.0 / lambda_census)
     for d in range(ndisp):
         _abs_diff_shifted(lg, rg, d, ad)
         hamming_slice(cl, cr, d, ham)
@@ -44,10 +43,8 @@ SPEC = CostSpec(
     value_range=(0.0, 2.0),
     features=False,
     options={
-        "adcensus_window": Option(
-            (9, 7), "adcensus only: census window [height, width]", kind="shape", choices=WINDOWS
-        ),
-        "adcensus_lambda_ad": Option(
+        "window": Option((9, 7), "adcensus only: census window [height, width]", kind="shape", choices=WINDOWS),
+        "lambda_ad": Option(
             10.0,
             "adcensus only: lambda of the absolute difference",
             kind="float",
@@ -55,9 +52,11 @@ SPEC = CostSpec(
             lo_open=True,
             unit="grey levels",
         ),
-        "adcensus_lambda_census": Option(
+        "lambda_census": Option(
             30.0, "adcensus only: lambda of the census Hamming distance", kind="float", lo=0, lo_open=True, unit="bits"
         ),
     },  # fmt: skip
+    # the 0.3 spellings, deprecated
+    legacy={"adcensus_window": "window", "adcensus_lambda_ad": "lambda_ad", "adcensus_lambda_census": "lambda_census"},
     order=4,
 )

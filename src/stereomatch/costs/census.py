@@ -1,6 +1,6 @@
 """Census: the census transform over a window, compared by the Hamming distance (Zabih & Woodfill).
 
-Each pixel becomes a bit string, one bit per pixel of its ``census_window`` (h × w, centre
+Each pixel becomes a bit string, one bit per pixel of its ``census.window`` (h × w, centre
 excluded): 1 where that neighbour is darker than the centre. Strings are packed into uint64
 (at most 63 bits: 5 × 5 → 24, 7 × 7 → 48, 9 × 7 → 62), and the cost of a disparity is the
 number of differing bits, by popcount. It depends only on the *order* of grey levels around a
@@ -8,7 +8,7 @@ pixel, so a gain, bias or any monotonic change between the views (exposure, ligh
 it unchanged — the radiometric changes that break SAD and MSE.
 
 Range [0, bits] (the window mean of Hamming distances with ``windows``): it follows the
-``census_window`` (24 bits for 5 × 5, 48 for 7 × 7); lower is better. The pixel cost is an
+``census.window`` (24 bits for 5 × 5, 48 for 7 × 7); lower is better. The pixel cost is an
 integer, and the whole pixel volume can be built at once (:func:`integer_volume`). Borders:
 reflected (``cv2.BORDER_REFLECT``), as for the other costs; ``x - d < 0`` uses the first column
 of the right view. Gray images only (not feature stacks).
@@ -85,30 +85,30 @@ def hamming_volume(cl, cr, ndisp, out):  # pragma: no cover - compiled
                 out[y, x, d] = np.uint8(_popcount(a ^ cr[y, xr]))
 
 
-def bits(census_window) -> int:
+def bits(window) -> int:
     """Bits of a census string over an (h, w) window (the centre is not compared)."""
-    return census_window[0] * census_window[1] - 1
+    return window[0] * window[1] - 1
 
 
-def codes(left, right, census_window):
+def codes(left, right, window):
     """Census codes of both gray views: two (H, W) uint64 arrays."""
     lf, rf = (np.ascontiguousarray(np.asarray(a, np.float32)) for a in (left, right))
-    return census_transform(lf, *census_window), census_transform(rf, *census_window)
+    return census_transform(lf, *window), census_transform(rf, *window)
 
 
-def integer_volume(left, right, ndisp, census_window=(5, 5)):
+def integer_volume(left, right, ndisp, window=(5, 5)):
     """The (H, W, ndisp) uint8 Hamming distances of the two views' census codes: the window-1
     slices, all at once, disparities last."""
-    cl, cr = codes(left, right, census_window)
+    cl, cr = codes(left, right, window)
     out = np.empty(cl.shape + (ndisp,), np.uint8)
     hamming_volume(cl, cr, ndisp, out)
     return out
 
 
-def slices(left, right, ndisp, windows, weights, census_window=(5, 5)):
+def slices(left, right, ndisp, windows, weights, window=(5, 5)):
     """Window means of Hamming distances of census codes (see :func:`stereomatch.costs.cost_slices`)."""
     lg, rg, windows, weights = prepare_gray(left, right, windows, weights, "census")
-    cl, cr = codes(lg, rg, census_window)
+    cl, cr = codes(lg, rg, window)
     pixel = np.empty(lg.shape, np.float32)
     acc = np.empty(lg.shape, np.float32)
     for d in range(ndisp):
@@ -121,14 +121,16 @@ SPEC = CostSpec(
     name="census",
     summary="Hamming distance of census bit strings (5x5 default), bits",
     slices=slices,
-    value_range=lambda params: (0.0, float(bits(params.get("census_window", (5, 5))))),
+    value_range=lambda params: (0.0, float(bits(params.get("window", (5, 5))))),
     features=False,
     integer=True,
     integer_volume=integer_volume,
     options={
-        "census_window": Option(
+        "window": Option(
             (5, 5), "census window [height, width] (odd sides, at most 63 bits)", kind="shape", choices=WINDOWS
         )
     },
+    # the 0.3 spellings, deprecated
+    legacy={"census_window": "window"},
     order=3,
 )

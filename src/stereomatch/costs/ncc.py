@@ -83,5 +83,7 @@ SPEC = CostSpec(
     pixel_window=5,
     options={"zero_mean": Option(False, "ncc only: zero-mean ZNCC instead of the paper's NCC", kind="bool")},
     paper=True,
+    # the 0.3 spellings, deprecated
+    legacy={"zero_mean": "zero_mean"},
     order=2,
 )

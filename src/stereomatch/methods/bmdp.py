@@ -58,7 +58,9 @@ OPTIONS = {
         lo_open=True,
         unit="disparities",
     ),
-    "reference": Option(False, "use the plain-numpy reference DP instead of the compiled kernel", kind="bool"),
+    "reference": Option(
+        False, "use the plain-numpy reference DP instead of the compiled kernel", kind="bool", hook=True
+    ),
 }
 
 

@@ -116,7 +116,7 @@ OPTIONS = {
     "memory_budget": Option(
         None, "memory BP may use (None: the machine's available memory)", kind="float", lo=0, lo_open=True, unit="bytes"
     ),
-    "reference": Option(False, "use the plain-numpy reference instead of the compiled kernels", kind="bool"),
+    "reference": Option(False, "use the plain-numpy reference instead of the compiled kernels", kind="bool", hook=True),
 }
 
 

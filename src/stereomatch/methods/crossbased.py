@@ -6,7 +6,7 @@ speckles, region voting, the fill, a median).
 
 A local method like BM whose support adapts to the image: where BM's square window straddles a
 depth edge, the cross stops at the colour edge that usually comes with it. The knobs of the
-cross (``cbca_intensity``, ``cbca_arm``, ``cbca_iterations``) are the aggregation step's;
+cross (``cbca.intensity``, ``cbca.arm``, ``cbca.iterations``) are the aggregation step's;
 this module only sets their defaults for this method and the pixel window of the cost.
 """
 
@@ -37,11 +37,11 @@ SPEC = MethodSpec(
     options=OPTIONS,
     memory=lambda h, w, ndisp: 140 * h * w,  # slices, winners, both views' arms, the sums of one slice
     seconds_per_gd=40.0,
-    post_defaults={"aggregation": "cbca", "refine": REFINE, "cbca_iterations": 4},
+    post_defaults={"aggregation": "cbca", "refine": REFINE, "cbca.iterations": 4},
     tune_space={
-        "cbca_intensity": (10.0, 20.0, 30.0),
-        "cbca_arm": (9, 17, 25),
-        "cbca_iterations": (1, 2, 4),
+        "cbca.intensity": (10.0, 20.0, 30.0),
+        "cbca.arm": (9, 17, 25),
+        "cbca.iterations": (1, 2, 4),
         **REFINE_GRIDS,
     },  # fmt: skip
     order=12,

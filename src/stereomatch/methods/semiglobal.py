@@ -26,7 +26,7 @@ REFINE = ("lr_check", "speckle", "vote", "fill", "median")
 
 #: The refinement knobs the tuning searches (each method's tune space): the speckle size (0:
 #: none removed) and the median's size.
-REFINE_GRIDS = {"speckle_size": (0, 20, 50), "median_size": (3, 5)}
+REFINE_GRIDS = {"speckle.size": (0, 20, 50), "median.size": (3, 5)}
 
 OPTIONS = {
     "paths": Option(8, "aggregation directions: 4, 8 or 16", kind="int", lo=4, hi=16),
@@ -48,7 +48,8 @@ OPTIONS = {
         None, "memory SGM may use (None: the machine's available memory)", kind="float", lo=0, lo_open=True,
         unit="bytes",
     ),
-    "reference": Option(False, "use the plain-numpy reference aggregation (small inputs)", kind="bool"),
+    "reference": Option(False, "use the plain-numpy reference aggregation (small inputs)", kind="bool",
+                        hook=True),
 }  # fmt: skip
 
 

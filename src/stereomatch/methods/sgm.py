@@ -236,11 +236,11 @@ def match_sgm(left, right, **kw):
 #: grids): stereomatch.tuning on all 21 protocol scenes with the refinement steps
 #: (benchmarks/results/defaults-all.json); "*" the medians over the costs.
 _OWN = {
-    "census": {"paths": 4, "p2_gamma": 8.0, "p2_rel": 2.666667, "speckle_size": 20, "median_size": 5},
-    "sad": {"paths": 8, "p2_gamma": 32.0, "speckle_size": 20, "median_size": 5},
-    "ncc": {"paths": 4, "p2_gamma": 8.0, "p1_rel": 0.000313, "p2_rel": 0.002344, "speckle_size": 50, "median_size": 5},
-    "adcensus": {"paths": 16, "p2_gamma": 32.0, "p1_rel": 0.208, "speckle_size": 20, "median_size": 5},
-    "*": {"speckle_size": 20, "median_size": 5},
+    "census": {"paths": 4, "p2_gamma": 8.0, "p2_rel": 2.666667, "speckle.size": 20, "median.size": 5},
+    "sad": {"paths": 8, "p2_gamma": 32.0, "speckle.size": 20, "median.size": 5},
+    "ncc": {"paths": 4, "p2_gamma": 8.0, "p1_rel": 0.000313, "p2_rel": 0.002344, "speckle.size": 50, "median.size": 5},
+    "adcensus": {"paths": 16, "p2_gamma": 32.0, "p1_rel": 0.208, "speckle.size": 20, "median.size": 5},
+    "*": {"speckle.size": 20, "median.size": 5},
 }
 
 SPEC = MethodSpec(

@@ -98,17 +98,21 @@ class RefineState:
 
 
 def run(state: RefineState, steps: Sequence[str], values: dict, check: Callable | None = None) -> np.ndarray:
-    """Apply the named steps in order (their options from ``values``); the final map.
+    """Apply the named steps in order; the final map.
+
+    ``values`` holds the steps' options: one mapping per step (``{"fill": {"directions": 8}}``),
+    namespaced names (``{"fill.directions": 8}``) or, for one release, the former flat ones
+    (``fill_directions``); an option not given takes its default.
 
     ``check(step, disp) -> disp``, when given, sees each step's map as the step leaves it and
     returns it as float32 or raises (:func:`stereomatch.match` refuses a map that is not a
     disparity map of the image, or has no valid pixel left, naming the step). The labels follow
     each step (:meth:`RefineState.sync`)."""
-    from ..discovery import refinement_spec
+    from ..discovery import own_values, refinement_spec
 
     for name in steps:
         spec = refinement_spec(name)
-        spec.apply(state, **{k: values[k] for k in spec.options})
+        spec.apply(state, **own_values(spec, values))
         if check is not None:
             state.disp = np.ascontiguousarray(check(name, state.disp), np.float32)
         state.sync()

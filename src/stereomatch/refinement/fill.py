@@ -2,14 +2,14 @@
 2008, Sec. 4.3). Not Mei et al.'s rule (ICCV Workshops 2011, which gives an occlusion the lowest
 disparity found and a mismatch the one of the most similar colour).
 
-From each invalid pixel, walk along ``fill_directions`` directions (8 or 16: the semi-global
+From each invalid pixel, walk along ``fill.directions`` directions (8 or 16: the semi-global
 path directions) to the first valid pixel of the map before filling. An *occluded* pixel belongs
 to the farther surface: it takes the second-lowest of the disparities found (the lowest alone
 when only one is found; Hirschmüller's choice, which ignores a single low outlier). A
 *mismatched* pixel, or one the method left invalid, lies inside a surface: it takes the median
 of the disparities found. A pixel whose walks all leave the image stays invalid.
 
-``fill_directions`` 0 is the simpler rule along the row only: every invalid pixel takes the
+``fill.directions`` 0 is the simpler rule along the row only: every invalid pixel takes the
 smaller of the nearest valid disparities to its left and right.
 """
 
@@ -21,7 +21,7 @@ import numba
 import numpy as np
 
 from ..directions import DIRECTIONS
-from ..metrics import fill_rows  # the ``fill_directions`` 0 rule is the scoring's hole rule
+from ..metrics import fill_rows  # the ``fill.directions`` 0 rule is the scoring's hole rule
 from ..spec import Option, OptionError, RefinementSpec
 from . import OCCLUDED
 
@@ -107,14 +107,14 @@ def fill_reference(disp, labels, directions: int = 16) -> np.ndarray:
     return out
 
 
-def apply(state, fill_directions):
+def apply(state, directions):
     """The refinement step: fill; the filled pixels become valid."""
-    state.replace(fill_rows(state.disp) if fill_directions == 0 else fill(state.disp, state.labels, fill_directions))
+    state.replace(fill_rows(state.disp) if directions == 0 else fill(state.disp, state.labels, directions))
 
 
 def _check(values, shape, prefix):
-    if values["fill_directions"] not in (0, 8, 16):
-        raise OptionError(f"{prefix}.fill_directions={values['fill_directions']!r}: must be 0 (the row), 8 or 16")
+    if values["directions"] not in (0, 8, 16):
+        raise OptionError(f"{prefix}.directions={values['directions']!r}: must be 0 (the row), 8 or 16")
 
 
 SPEC = RefinementSpec(
@@ -122,7 +122,7 @@ SPEC = RefinementSpec(
     summary="fill invalid pixels: occlusions from the background, mismatches from the median along 16 directions",
     apply=apply,
     options={
-        "fill_directions": Option(
+        "directions": Option(
             16,
             "fill only: directions searched for valid neighbours: 8 or 16 (0: the row's smaller neighbour)",
             kind="int",
@@ -131,5 +131,7 @@ SPEC = RefinementSpec(
         )
     },  # fmt: skip
     check=_check,
+    # the 0.3 spellings, deprecated
+    legacy={"fill_directions": "directions"},
     order=4,
 )

@@ -2,13 +2,13 @@
 4.3; Mei et al. 2011).
 
 A left pixel p = (y, x) with disparity d keeps it when the right map agrees at the pixel it
-matches: ``|d - d_R(y, round(x - d))| <= lr_threshold``. A pixel that fails is told apart by
+matches: ``|d - d_R(y, round(x - d))| <= lr_check.threshold``. A pixel that fails is told apart by
 Hirschmüller's rule (PAMI 2008, Sec. 4.3): it is a *mismatch* when its epipolar line meets the
 right view's disparity function, and an *occlusion* when it does not. In the (x_r, d) plane
 the line is d = x - x_r; with f(k) = k - d_R(y, x - k) for the disparities k of the range, it
-meets the function at a sample when ``|f(k)| <= lr_threshold / 2``, or between the samples
+meets the function at a sample when ``|f(k)| <= lr_check.threshold / 2``, or between the samples
 x - k and x - k - 1 when f changes sign there and the two samples lie on one surface (they
-differ by at most ``lr_threshold``); a sign change across a larger step is the jump of an
+differ by at most ``lr_check.threshold``); a sign change across a larger step is the jump of an
 occlusion boundary, which the line passes through. The rule holds on slanted surfaces (a test
 with slope 1/4 px per px), where asking for a right pixel that maps back onto p exactly called
 every few wrong matches occluded. The right map comes from the
@@ -110,9 +110,9 @@ def classify_reference(left_disp, right_disp, threshold: float, ndisp: int) -> n
     return out
 
 
-def apply(state, lr_threshold):
+def apply(state, threshold):
     """The refinement step: inconsistent pixels become invalid, labelled occluded or mismatched."""
-    kind = classify(state.disp, state.right_map(), lr_threshold, state.ndisp)
+    kind = classify(state.disp, state.right_map(), threshold, state.ndisp)
     state.invalidate(kind == OCCLUDED_CODE, OCCLUDED)
     state.invalidate(kind == MISMATCHED_CODE, MISMATCHED)
 
@@ -122,11 +122,11 @@ SPEC = RefinementSpec(
     summary="left-right check; failing pixels labelled occluded or mismatched (Hirschmueller's rule)",
     apply=apply,
     options={
-        "lr_threshold": Option(
-            1.0, "lr_check only: largest left-right disagreement kept", kind="float", lo=0, unit="px"
-        )
+        "threshold": Option(1.0, "lr_check only: largest left-right disagreement kept", kind="float", lo=0, unit="px")
     },  # fmt: skip
     needs_right_map=True,
     memory=lambda h, w, ndisp: 12 * h * w,  # the right map (float32) and the codes (uint8), with copies
+    # the 0.3 spellings, deprecated
+    legacy={"lr_threshold": "threshold"},
     order=1,
 )

@@ -67,22 +67,24 @@ def median_reference(disp, size: int) -> np.ndarray:
     return np.where(np.isnan(disp), np.nan, mid).astype(np.float32)
 
 
-def apply(state, median_size):
+def apply(state, size):
     """The refinement step."""
-    state.disp = median(state.disp, median_size)
+    state.disp = median(state.disp, size)
 
 
 def _check(values, shape, prefix):
-    if values["median_size"] not in (3, 5):
-        raise OptionError(f"{prefix}.median_size={values['median_size']!r}: must be 3 or 5")
+    if values["size"] not in (3, 5):
+        raise OptionError(f"{prefix}.size={values['size']!r}: must be 3 or 5")
 
 
 SPEC = RefinementSpec(
     name="median",
     summary="median filter of the map's valid pixels (3 x 3 or 5 x 5); holes do not vote",
     apply=apply,
-    options={"median_size": Option(3, "median only: filter size, 3 or 5", kind="int", lo=3, hi=5, unit="px")},
+    options={"size": Option(3, "median only: filter size, 3 or 5", kind="int", lo=3, hi=5, unit="px")},
     check=_check,
     memory=lambda h, w, ndisp: 8 * h * w,
+    # the 0.3 spellings, deprecated
+    legacy={"median_size": "size"},
     order=6,
 )

@@ -1,6 +1,6 @@
 """Sub-pixel refinement of integer disparities: the vertex of the parabola through the cost at
 d - 1, d, d + 1 (the cost the method used, on the gray views, its slices taken over a
-``subpixel_window`` box and the configured aggregation step).
+``subpixel.window`` box and the configured aggregation step).
 
 For methods that give integer disparities (the semi-global methods refine from their own
 aggregated costs: their ``subpixel`` option). Pixels whose disparity is not an integer, at the
@@ -32,18 +32,20 @@ def refine(disp, left, right, cost, ndisp: int, window: int) -> np.ndarray:
     return np.where(integral, out, disp).astype(np.float32)
 
 
-def apply(state, subpixel_window):
+def apply(state, window):
     """The refinement step."""
-    state.disp = refine(state.disp, state.left, state.right, state.cost, state.ndisp, subpixel_window)
+    state.disp = refine(state.disp, state.left, state.right, state.cost, state.ndisp, window)
 
 
 SPEC = RefinementSpec(
     name="subpixel",
     summary="parabola through the cost at d - 1, d, d + 1 for integer disparities",
     apply=apply,
-    options={"subpixel_window": Option(5, "subpixel only: box window of the costs fitted", kind="window", unit="px")},
+    options={"window": Option(5, "subpixel only: box window of the costs fitted", kind="window", unit="px")},
     reads_costs=True,
     # three cost images and the streamed slice with its window sums
     memory=lambda h, w, ndisp: 40 * h * w,
+    # the 0.3 spellings, deprecated
+    legacy={"subpixel_window": "window"},
     order=5,
 )

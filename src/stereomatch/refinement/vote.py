@@ -2,10 +2,10 @@
 an invalid pixel takes the disparity most of the valid pixels of its support region agree on.
 
 The support region is the cross-based one of :mod:`stereomatch.support` on the left
-view (arms bounded by ``vote_intensity`` and ``vote_arm``): the union, over p's vertical
+view (arms bounded by ``vote.intensity`` and ``vote.arm``): the union, over p's vertical
 segment, of the horizontal segments. The valid disparities in it, rounded to integers, vote;
-the winner d* fills p when there are more than ``vote_min`` votes (Mei et al.'s τ_S, 20) and d*
-has more than ``vote_ratio`` (τ_H, 0.4) of them. ``vote_iterations`` passes, each reading the previous pass's map (so
+the winner d* fills p when there are more than ``vote.min`` votes (Mei et al.'s τ_S, 20) and d*
+has more than ``vote.ratio`` (τ_H, 0.4) of them. ``vote.iterations`` passes, each reading the previous pass's map (so
 the result does not depend on the order pixels are visited); filled pixels vote in the next
 pass. Pixels left invalid keep their label for ``fill``.
 """
@@ -84,10 +84,9 @@ def vote_reference(disp, view, ndisp: int, intensity=20.0, arm=17, min_votes=20,
     return cur
 
 
-def apply(state, vote_intensity, vote_arm, vote_min, vote_ratio, vote_iterations):
+def apply(state, intensity, arm, min, ratio, iterations):  # noqa: A002 - the option names
     """The refinement step."""
-    state.replace(vote(state.disp, state.left, state.ndisp, vote_intensity, vote_arm, vote_min, vote_ratio,
-                       vote_iterations))  # fmt: skip
+    state.replace(vote(state.disp, state.left, state.ndisp, intensity, arm, min, ratio, iterations))
 
 
 SPEC = RefinementSpec(
@@ -95,7 +94,7 @@ SPEC = RefinementSpec(
     summary="iterative region voting (Mei et al. 2011): invalid pixels take their support region's majority",
     apply=apply,
     options={
-        "vote_intensity": Option(
+        "intensity": Option(
             20.0,
             "vote only: largest intensity difference inside an arm",
             kind="float",
@@ -103,16 +102,22 @@ SPEC = RefinementSpec(
             lo_open=True,
             unit="grey levels",
         ),
-        "vote_arm": Option(17, "vote only: longest arm of the support region", kind="int", lo=1, hi=MAX_ARM, unit="px"),
-        "vote_min": Option(
+        "arm": Option(17, "vote only: longest arm of the support region", kind="int", lo=1, hi=MAX_ARM, unit="px"),
+        "min": Option(
             20, "vote only: the votes must be more than this many (Mei et al.'s tau_S)", kind="int", lo=0, hi=10**6
         ),
-        "vote_ratio": Option(
-            0.4, "vote only: share of the votes the winner needs (exclusive)", kind="float", lo=0, hi=1
-        ),
-        "vote_iterations": Option(5, "vote only: passes", kind="int", lo=1, hi=20),
+        "ratio": Option(0.4, "vote only: share of the votes the winner needs (exclusive)", kind="float", lo=0, hi=1),
+        "iterations": Option(5, "vote only: passes", kind="int", lo=1, hi=20),
     },  # fmt: skip
-    check=arm_check("vote_arm"),
+    check=arm_check("arm"),
     memory=lambda h, w, ndisp: 32 * h * w,  # the (4, H, W) int16 arms and two maps
+    # the 0.3 spellings, deprecated
+    legacy={
+        "vote_intensity": "intensity",
+        "vote_arm": "arm",
+        "vote_min": "min",
+        "vote_ratio": "ratio",
+        "vote_iterations": "iterations",
+    },
     order=3,
 )
