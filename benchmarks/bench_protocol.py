@@ -38,7 +38,7 @@ import cv2
 import numpy as np
 
 from stereomatch import io, metrics, protocol, tuning
-from stereomatch.registry import PAPER_COSTS, PAPER_METHODS
+from stereomatch.registry import PAPER_COSTS, PAPER_METHODS, protocol_combinations
 from stereomatch.timing import timed_match
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -47,19 +47,9 @@ OUT = ROOT / "benchmarks" / "results" / "protocol.json"
 WORK = ROOT / "benchmarks_out"
 
 PAPER = [(m, c) for c in PAPER_COSTS for m in PAPER_METHODS]
-BEYOND = [
-    ("sgm", "census"),
-    ("bp", "census"),
-    ("bmdp", "census"),
-    ("sgm", "sad"),
-    ("sgm", "ncc"),
-    ("sgm", "adcensus"),
-    ("bp", "adcensus"),
-    ("mgm", "census"),
-    ("mgm", "adcensus"),
-    ("sgm+cbca", "census"),
-    ("bm+cbca", "census"),
-]
+#: The combinations beyond the paper: the methods' protocol tags (registry.protocol_combinations),
+#: as ``(method[+variant], cost)``.
+BEYOND = [tuple(label.rsplit("-", 1)) for label in protocol_combinations()]
 # crossbased is left out: with its CBCA passes and the mirrored run of its left-right check an
 # evaluation of its tune space takes minutes per split.
 #: Combinations with a step held fixed, labelled ``<method>+<variant>-<cost>``: the step's own

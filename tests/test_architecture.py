@@ -242,3 +242,18 @@ def test_a_namespace_clash_between_packages_is_an_error_naming_both(tmp_path, mo
             discovery.owners()
     finally:
         registry._reload()
+
+
+def test_the_protocol_combinations_are_one_list_from_the_specs():
+    import importlib.util
+
+    labels = registry.protocol_combinations()
+    assert labels[0] == "sgm-census" and "sgm+cbca-census" in labels
+    root = SRC.parents[1]
+    for path in (root / "tools" / "update_docs.py", root / "benchmarks" / "bench_protocol.py"):
+        text = path.read_text()
+        assert "protocol_combinations()" in text and '"sgm-census"' not in text and '("sgm", "census")' not in text
+    spec = importlib.util.spec_from_file_location("update_docs", root / "tools" / "update_docs.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    assert list(mod.BEYOND) == labels

@@ -21,6 +21,8 @@ import re
 import sys
 from pathlib import Path
 
+from stereomatch.registry import protocol_combinations
+
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
 PROTOCOL = RESULTS / "protocol.json"
@@ -33,19 +35,8 @@ PEER_NAMES = {
     "pandora-census5-sgm": "Pandora 1.9 census5 + SGM",
     "opencv_sgbm": "cv2.StereoSGBM (LR check, uniqueness, speckle filter)",
 }
-BEYOND = (
-    "sgm-census",
-    "mgm-census",
-    "sgm-adcensus",
-    "mgm-adcensus",
-    "sgm+cbca-census",
-    "bm+cbca-census",
-    "bp-census",
-    "bp-adcensus",
-    "bmdp-census",
-    "sgm-sad",
-    "sgm-ncc",
-)
+#: The combinations beyond the paper, in their published order: the methods' protocol tags.
+BEYOND = tuple(protocol_combinations())
 
 
 def _ours(split: dict) -> list[str]:

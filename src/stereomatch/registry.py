@@ -54,6 +54,7 @@ __all__ = [
     "legacy_names",
     "user_options",
     "memory_needed",
+    "protocol_combinations",
     "seconds_needed",
     "accepted_costs",
     "post_options",
@@ -162,6 +163,15 @@ def normalize_options(method: str, options: Mapping[str, Any], prefix: str | Non
         raise KeyError(f"{prefix}: unknown option(s) {sorted(unknown)} for method {method!r}; options: "
                        f"{sorted(k for k, o in known.items() if not o.hook)}")  # fmt: skip
     return out
+
+
+def protocol_combinations() -> list[str]:
+    """The combinations beyond the paper that the evaluation protocol reports, from the methods'
+    :attr:`~stereomatch.spec.MethodSpec.protocol` tags, in their published order:
+    ``"sgm-census"``, ``"sgm+cbca-census"`` (a method with an aggregation step held fixed)."""
+    tagged = [(rank, f"{m}{suffix}" if suffix.startswith("+") else f"{m}-{suffix}")
+              for m, spec in _methods().items() for suffix, rank in spec.protocol.items()]  # fmt: skip
+    return [label for _, label in sorted(tagged)]
 
 
 def post_options(spec: MethodSpec) -> dict[str, Option]:

@@ -444,6 +444,12 @@ class MethodSpec:
         This method's defaults of the step options: ``aggregation`` (default ``none``),
         ``refine`` (default none: the paper's behaviour) and any step's own option
         (:mod:`stereomatch.aggregation`, :mod:`stereomatch.refinement`).
+    protocol : mapping of str to int
+        The combinations of this method beyond the paper that the evaluation protocol reports
+        (``benchmarks/bench_protocol.py`` runs them, ``make docs`` lists them): ``"<cost>"`` or
+        ``"+<aggregation>-<cost>"`` (the method with that aggregation step held fixed) -> its
+        rank in the published tables (lower first). The one list of them:
+        :func:`stereomatch.registry.protocol_combinations`.
     paper : bool
         One of the paper's six methods (Table 3 and the claims use these only).
     reference : bool
@@ -465,6 +471,7 @@ class MethodSpec:
     post_defaults: Mapping[str, Any] = dataclasses.field(default_factory=dict)
     tune_space: Mapping[str, tuple] = dataclasses.field(default_factory=dict)
     cost_defaults: Mapping[str, Mapping[str, Any]] = dataclasses.field(default_factory=dict)
+    protocol: Mapping[str, int] = dataclasses.field(default_factory=dict)
     paper: bool = False
     reference: bool = False
     order: int = 100

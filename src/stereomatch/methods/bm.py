@@ -64,5 +64,7 @@ SPEC = MethodSpec(
     cost_defaults={"sad": {"window": 21}, "mse": {"window": 15}, "ncc": {"window": 9}, "census": {"window": 15}},
     tune_space={"window": (3, 5, 7, 9, 11, 15, 21, 27, 33)},
     paper=True,
+    # the combinations the evaluation protocol reports (their rank in its tables)
+    protocol={"+cbca-census": 5},
     order=0,
 )

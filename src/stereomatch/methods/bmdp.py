@@ -196,5 +196,7 @@ SPEC = MethodSpec(
     },  # chosen on all 21 protocol scenes (benchmarks/results/defaults-all.json)
     tune_space={"window": (3, 5, 7, 9), "P_rel": (0.1, 0.25, 0.5, 1.0, 2.0), "T": (2, 4, 8, 16)},
     paper=True,
+    # the combinations the evaluation protocol reports (their rank in its tables)
+    protocol={"census": 8},
     order=1,
 )

@@ -659,5 +659,7 @@ SPEC = MethodSpec(
     },  # chosen on all 21 protocol scenes (benchmarks/results/defaults-all.json); "*": the medians
     tune_space={"lam": (0.5, 1.0, 2.5, 5.0, 10.0), "tau": (0.5, 1.0, 1.5, 3.0, 6.0), "disc": (5.0, 10.0, 15.0, 30.0)},
     paper=True,
+    # the combinations the evaluation protocol reports (their rank in its tables)
+    protocol={"census": 6, "adcensus": 7},
     order=2,
 )

@@ -206,5 +206,7 @@ SPEC = MethodSpec(
     post_defaults={"refine": sg.REFINE, "median.size": 5},  # SGM's choice for every cost
     cost_defaults=sg.PENALTIES,
     tune_space={"p2_gamma": (8.0, 16.0, 32.0), "paths": (4, 8), **sg.PENALTY_GRIDS, **sg.REFINE_GRIDS},
+    # the combinations the evaluation protocol reports (their rank in its tables)
+    protocol={"census": 1, "adcensus": 3},
     order=11,
 )

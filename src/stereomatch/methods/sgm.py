@@ -257,5 +257,7 @@ SPEC = MethodSpec(
     # per cost (_OWN); the grids a quarter to 4x each cost's value
     cost_defaults={c: {**v, **_OWN.get(c, {})} for c, v in PENALTIES.items()},
     tune_space={"p2_gamma": (8.0, 16.0, 32.0), "paths": (4, 8, 16), **PENALTY_GRIDS, **REFINE_GRIDS},
+    # the combinations the evaluation protocol reports (their rank in its tables)
+    protocol={"census": 0, "adcensus": 2, "+cbca-census": 4, "sad": 9, "ncc": 10},
     order=10,
 )
