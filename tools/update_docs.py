@@ -94,6 +94,22 @@ def forest_rows(result: dict) -> list[dict]:
     return rows
 
 
+def recommendation(result: dict) -> tuple[str, str | None, dict[str, float]] | None:
+    """The combination to recommend, chosen on the tune sides only: the lowest mean tune-side
+    objective (in-sample bad-2 of its tune-side choice) over the splits, among those tuned on
+    every split; and the runner-up. None without any."""
+    objectives: dict[str, list[float]] = {}
+    for split in result["splits"]:
+        for label, v in split.get("tune_objective", {}).items():
+            if v is not None and v == v:  # NaN: not tuned on this split (MGM reuses SGM's choice)
+                objectives.setdefault(label, []).append(float(v))
+    mean = {k: sum(v) / len(v) for k, v in objectives.items() if len(v) == len(result["splits"])}
+    if not mean:
+        return None
+    ranked = sorted(mean, key=mean.get)
+    return ranked[0], (ranked[1] if len(ranked) > 1 else None), mean
+
+
 def readme_results(result: dict | None, scorecard: str | None) -> str:
     from stereomatch import evidence
 
@@ -102,30 +118,44 @@ def readme_results(result: dict | None, scorecard: str | None) -> str:
         lines.append("No protocol results yet: run `make bench-protocol`, then `make docs`.")
     else:
         lines += ["Mean bad-2 nonocc (%) on each split's **test** scenes, which no parameter choice saw; Δ: ours "
-                  "minus Pandora's full pipeline, with its 95 % paired bootstrap interval over the test scenes "
-                  "(an interval containing 0 is a tie). Source: "
+                  "minus Pandora's full pipeline, with its 95 % cluster-bootstrap interval over the test scene "
+                  f"families and the Holm-corrected sign-flip p. The {evidence.VERDICT_RULE}. Every combination the "
+                  "protocol ran is listed. **Seen in design:** the search grids' centres, the refinement chain and the "
+                  "knobs outside the tune space were chosen with all 21 scenes in view, so these test numbers "
+                  "flatter the lead over Pandora (an outside check of the shipped defaults on 20 scenes this project "
+                  "never had found sgm-census at 0.90x Pandora's full pipeline on bad-2). Source: "
                   "[benchmarks/results/protocol.md](benchmarks/results/protocol.md).", ""]  # fmt: skip
-        means: dict[str, list[float]] = {}
-        for split in result["splits"]:
-            for r in evidence.summary(split["records"]):
-                means.setdefault(r["label"], []).append(r["bad2"])
-        both = {k: sum(v) / len(v) for k, v in means.items() if len(v) == len(result["splits"])}
-        if both:
-            top = min(both, key=both.get)
-            lines += [f"**What to use:** {PEER_NAMES.get(top, top)}, the lowest mean bad-2 over both test splits "
-                      f"({both[top]:.2f} %).", ""]  # fmt: skip
+        rec = recommendation(result)
+        if rec:
+            top, runner, mean = rec
+            tested = []
+            for split in result["splits"]:
+                summ = {r["label"]: r for r in evidence.summary(split["records"])}
+                vs = evidence.comparisons(split["records"], [top], [runner]) if runner else []
+                text = f"{split['name']} {summ[top]['bad2']:.2f} %" if top in summ else split["name"] + " —"
+                if vs:
+                    c = vs[0]
+                    text += (f" (vs {runner}: {c['mean']:+.2f} [{c['lo']:+.2f}, {c['hi']:+.2f}], p {c['p']:.3f}, "
+                             f"{c['verdict']})")  # fmt: skip
+                tested.append(text)
+            second = mean.get(runner, float("nan"))
+            lines += [f"**What to use:** {top}, chosen on the tune sides only (the lowest mean tune-side bad-2 over "
+                      f"the splits, {mean[top]:.2f} % in-sample; runner-up {runner}, {second:.2f} %). On the test "
+                      f"sides: {'; '.join(tested)}. Combinations not tuned on every split (MGM, "
+                      "which reuses SGM's tune-side values) are not candidates.", ""]  # fmt: skip
         for split in result["splits"]:
             summ = {r["label"]: r for r in evidence.summary(split["records"])}
             best_of = {v: k for k, v in split.get("best_paper_per_cost", {}).items()}
             comp = {c["ours"]: c for c in evidence.comparisons(split["records"], _ours(split), ("pandora-full",))}
             lines += [f"**{split['name']}** — tuned on {len(split['tune'])} scenes, tested on {len(split['test'])}:",
-                      "", "| method-cost | bad-2 (%) | Δ vs Pandora full [95 % interval] | s / pair |",
+                      "", "| method-cost | bad-2 (%) | Δ vs Pandora full [95 % interval], p (Holm) | s / pair |",
                       "|---|---|---|---|"]  # fmt: skip
-            for label in _ours(split)[:5] + list(PEERS):
+            for label in _ours(split) + list(PEERS):
                 if label not in summ:
                     continue
                 s, c = summ[label], comp.get(label)
-                delta = f"{c['mean']:+.2f} [{c['lo']:+.2f}, {c['hi']:+.2f}] {c['verdict']}" if c else "—"
+                delta = (f"{c['mean']:+.2f} [{c['lo']:+.2f}, {c['hi']:+.2f}], p {c['p_adj']:.3f} {c['verdict']}"
+                         if c else "—")  # fmt: skip
                 name = PEER_NAMES.get(label, label)
                 if label in best_of:
                     name += f" (the paper's best with {best_of[label].upper()})"

@@ -3,10 +3,21 @@
 Input: records, one per (label, scene), with at least ``label``, ``scene``, ``bad2`` (bad-2 on
 non-occluded pixels, %, at the working resolution), ``corr``, ``density`` (%) and ``seconds``.
 A **comparison** of two labels uses the scenes both have: per-scene wins and losses, and the
-mean difference of bad-2 with a 95 % paired bootstrap interval over scenes
-(:func:`scipy.stats.bootstrap`, BCa, resampling scenes, a fixed seed so that a rerun gives the
-same interval). A difference whose interval contains 0 is a **tie**: the scenes do not tell
-the two apart.
+mean difference of bad-2 with
+
+* a 95 % **cluster bootstrap** interval: scenes of one family (:func:`stereomatch.protocol.family`:
+  Baby1-3 are Baby) are not independent, so whole families are resampled (percentile interval
+  of the pooled mean, 9999 resamples, a fixed seed so that a rerun gives the same interval);
+* an **exact sign-flip test** (a permutation test of the paired differences): under "no
+  difference" each family's summed difference is as likely negative as positive, so the
+  two-sided p-value is the share of the 2^k sign patterns of the k families whose mean is at
+  least as far from 0 as the one observed (exact up to 16 families, 2^16 patterns; Monte Carlo
+  with 65536 draws beyond). With 5 families the smallest p is 2/32 = 0.0625: five wins out of
+  five scenes cannot reject at 5 %, however large the differences;
+* **Holm's correction** over the comparisons of one split (:func:`holm`).
+
+A difference is **better** or **worse** only when the corrected test rejects at 5 % *and* the
+interval excludes 0; otherwise it is a **tie**: the scenes do not tell the two apart.
 
 Units: bad-δ thresholds are in pixels at the working resolution. bad-2 at MiddEval3 quarter
 size is 8 px at full size, and at the 2005/2006 third size 6 px at full size; MiddEval3's own
@@ -22,10 +33,85 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-__all__ = ["by_label", "summary", "paired", "comparisons", "results_markdown", "forest_plot"]
+__all__ = ["by_label", "summary", "paired", "sign_flip", "cluster_interval", "holm", "comparisons",
+           "results_markdown", "forest_plot", "VERDICT_RULE"]  # fmt: skip
 
 SEED = 0
 CONFIDENCE = 0.95
+ALPHA = 0.05
+#: Up to this many clusters the sign-flip test enumerates every sign pattern.
+EXACT_CLUSTERS = 16
+RESAMPLES = 9999
+
+#: The rule the tables state under every comparison.
+VERDICT_RULE = (
+    "verdict: better / worse only when the exact sign-flip test over scene families, Holm-corrected over the "
+    "split's comparisons, rejects at 5 % and the 95 % cluster-bootstrap interval excludes 0; otherwise tie "
+    "(with k families the smallest possible p is 2 / 2^k: 0.0625 for 5)"
+)
+
+
+def _clusters(d: np.ndarray, clusters: Sequence | None) -> tuple[np.ndarray, np.ndarray]:
+    """(sum of d, scene count) per cluster (each scene its own cluster when None), in a fixed order."""
+    keys = list(range(d.size)) if clusters is None else list(clusters)
+    order = sorted(set(keys), key=str)
+    sums = np.array([d[[k == c for k in keys]].sum() for c in order], float)
+    sizes = np.array([sum(k == c for k in keys) for c in order], float)
+    return sums, sizes
+
+
+def sign_flip(d: Sequence[float], clusters: Sequence | None = None, seed: int = SEED) -> float:
+    """Two-sided p-value of the exact sign-flip (permutation) test that the paired differences
+    ``d`` have mean 0, flipping whole clusters (scene families) together.
+
+    The statistic is the pooled mean, sum of d / n; under the null each cluster's sum is
+    symmetric about 0. Exact over the 2^k sign patterns for k <= :data:`EXACT_CLUSTERS`
+    clusters, else 65536 random patterns (plus the observed one). A cluster whose differences
+    sum to 0 cannot move the statistic; all of them at 0 gives p = 1.
+    """
+    d = np.asarray(d, float)
+    if d.size == 0:
+        return float("nan")
+    sums, _ = _clusters(d, clusters)
+    obs = abs(sums.sum())
+    k = sums.size
+    if k <= EXACT_CLUSTERS:
+        signs = 1 - 2 * ((np.arange(2**k)[:, None] >> np.arange(k)[None, :]) & 1)
+    else:
+        rng = np.random.default_rng(seed)
+        signs = np.vstack([np.ones(k), rng.choice((-1.0, 1.0), (65536, k))])
+    stats = np.abs(signs @ sums)
+    return float(np.mean(stats >= obs - 1e-12 * max(1.0, obs)))
+
+
+def cluster_interval(d: Sequence[float], clusters: Sequence | None = None, seed: int = SEED,
+                     confidence: float = CONFIDENCE) -> tuple[float, float]:  # fmt: skip
+    """Percentile bootstrap interval of the pooled mean of ``d``, resampling whole clusters
+    (families) with replacement; (mean, mean) when there is nothing to resample."""
+    d = np.asarray(d, float)
+    sums, sizes = _clusters(d, clusters)
+    mean = float(d.mean()) if d.size else float("nan")
+    if sums.size < 2:
+        return mean, mean
+    rng = np.random.default_rng(seed)
+    pick = rng.integers(0, sums.size, (RESAMPLES, sums.size))
+    boot = sums[pick].sum(axis=1) / sizes[pick].sum(axis=1)
+    lo, hi = np.quantile(boot, [(1 - confidence) / 2, 1 - (1 - confidence) / 2])
+    return float(lo), float(hi)
+
+
+def holm(pvalues: Sequence[float]) -> list[float]:
+    """Holm's step-down adjusted p-values (same order as given; NaN stays NaN)."""
+    p = np.asarray(pvalues, float)
+    out = np.full(p.shape, np.nan)
+    ok = np.flatnonzero(np.isfinite(p))
+    order = ok[np.argsort(p[ok], kind="stable")]
+    m = order.size
+    running = 0.0
+    for i, j in enumerate(order):
+        running = max(running, min(1.0, (m - i) * p[j]))
+        out[j] = running
+    return out.tolist()
 
 
 def by_label(records: Sequence[Mapping]) -> dict[str, dict[str, Mapping]]:
@@ -48,47 +134,66 @@ def summary(records: Sequence[Mapping]) -> list[dict]:
     return sorted(rows, key=lambda r: r["bad2"])
 
 
-def paired(a: Sequence[float], b: Sequence[float], seed: int = SEED) -> dict:
-    """Mean of ``a - b`` over paired scenes, its 95 % bootstrap interval, wins/ties/losses of a.
+def paired(a: Sequence[float], b: Sequence[float], seed: int = SEED, clusters: Sequence | None = None,
+           p_adjusted: float | None = None) -> dict:  # fmt: skip
+    """Mean of ``a - b`` over paired scenes, its cluster-bootstrap interval, the sign-flip test,
+    wins/ties/losses of a.
+
+    Parameters
+    ----------
+    a, b : sequence of float
+        Per-scene scores (bad-2, lower is better), paired.
+    clusters : sequence, optional
+        Per-scene cluster (family) labels; default: every scene its own.
+    p_adjusted : float, optional
+        The p-value after a correction over several comparisons (:func:`holm`); default: this
+        comparison's own.
 
     Returns
     -------
-    dict with ``n``, ``mean``, ``lo``, ``hi``, ``wins`` (scenes where a is lower, i.e. better
-    bad-2), ``losses``, ``even``, and ``verdict``: 'better' / 'worse' when the interval excludes
-    0 (below / above it), else 'tie'.
+    dict with ``n``, ``clusters`` (their count), ``mean``, ``lo``, ``hi``, ``p`` (sign-flip),
+    ``p_adj``, ``wins`` (scenes where a is lower, i.e. better bad-2), ``losses``, ``even``, and
+    ``verdict``: 'better' / 'worse' when ``p_adj`` < 5 % and the interval excludes 0 (below /
+    above it), else 'tie'.
     """
-    from scipy import stats
-
     d = np.asarray(a, float) - np.asarray(b, float)
     n = d.size
     mean = float(d.mean()) if n else float("nan")
-    if n >= 2 and np.ptp(d) > 0:
-        res = stats.bootstrap((d,), np.mean, confidence_level=CONFIDENCE, n_resamples=9999, method="BCa",
-                              random_state=np.random.default_rng(seed))  # fmt: skip
-        lo, hi = float(res.confidence_interval.low), float(res.confidence_interval.high)
-        if not (np.isfinite(lo) and np.isfinite(hi)):  # BCa undefined (too few distinct values)
-            res = stats.bootstrap((d,), np.mean, confidence_level=CONFIDENCE, n_resamples=9999,
-                                  method="percentile", random_state=np.random.default_rng(seed))  # fmt: skip
-            lo, hi = float(res.confidence_interval.low), float(res.confidence_interval.high)
-    else:  # every scene the same difference: no spread to resample
-        lo = hi = mean
-    verdict = "better" if hi < 0 else "worse" if lo > 0 else "tie"
-    return dict(n=n, mean=mean, lo=lo, hi=hi, wins=int((d < 0).sum()), losses=int((d > 0).sum()),
-                even=int((d == 0).sum()), verdict=verdict)  # fmt: skip
+    lo, hi = cluster_interval(d, clusters, seed)
+    p = sign_flip(d, clusters, seed)
+    p_adj = p if p_adjusted is None else float(p_adjusted)
+    rejects = np.isfinite(p_adj) and p_adj < ALPHA
+    verdict = "better" if rejects and hi < 0 else "worse" if rejects and lo > 0 else "tie"
+    k = len(set(clusters)) if clusters is not None else n
+    return dict(n=n, clusters=k, mean=mean, lo=lo, hi=hi, p=p, p_adj=p_adj, wins=int((d < 0).sum()),
+                losses=int((d > 0).sum()), even=int((d == 0).sum()), verdict=verdict)  # fmt: skip
 
 
-def comparisons(records: Sequence[Mapping], ours: Sequence[str], peers: Sequence[str]) -> list[dict]:
-    """Every (ours, peer) pair: :func:`paired` on their common scenes' bad-2."""
+def comparisons(records: Sequence[Mapping], ours: Sequence[str], peers: Sequence[str],
+                family=None) -> list[dict]:  # fmt: skip
+    """Every (ours, peer) pair on their common scenes' bad-2 (:func:`paired`), with scenes
+    clustered by ``family(scene) -> str`` (default: :func:`stereomatch.protocol.family` of the
+    scene's name) and the p-values Holm-corrected over all the pairs returned."""
+    if family is None:
+        from .protocol import family as scene_family
+
+        def family(scene):
+            return scene_family(str(scene).rpartition("/")[2])
+
     per = by_label(records)
-    out = []
+    pairs = []
     for o in ours:
         for p in peers:
             if o not in per or p not in per:
                 continue
             scenes = [s for s in per[o] if s in per[p]]
-            r = paired([per[o][s]["bad2"] for s in scenes], [per[p][s]["bad2"] for s in scenes])
-            out.append(dict(ours=o, peer=p, **r))
-    return out
+            pairs.append((o, p, scenes))
+    data = [([per[o][s]["bad2"] for s in sc], [per[p][s]["bad2"] for s in sc], [family(s) for s in sc])
+            for o, p, sc in pairs]  # fmt: skip
+    raw = [sign_flip(np.subtract(a, b), fam) for a, b, fam in data]
+    adjusted = holm(raw)
+    return [dict(ours=o, peer=p, **paired(a, b, clusters=fam, p_adjusted=q))
+            for (o, p, _), (a, b, fam), q in zip(pairs, data, adjusted)]  # fmt: skip
 
 
 def _f(v, fmt=".2f"):
@@ -110,12 +215,16 @@ def results_markdown(split: Mapping, records: Sequence[Mapping], ours: Sequence[
     comp = comparisons(records, ours, peers)
     if comp:
         lines += ["", "Paired over the test scenes: mean difference of bad-2 (ours minus peer, points; negative = "
-                  f"ours better) with its {CONFIDENCE:.0%} bootstrap interval, and per-scene wins / losses.", "",
-                  "| ours | peer | Δ bad-2 | 95 % interval | wins / losses | verdict |",
-                  "|---|---|---|---|---|---|"]  # fmt: skip
+                  f"ours better) with its {CONFIDENCE:.0%} cluster-bootstrap interval (scene families resampled), the "
+                  "exact sign-flip p over the families and the same p Holm-corrected over this split's comparisons, "
+                  "and per-scene wins / losses.", "",
+                  "| ours | peer | Δ bad-2 | 95 % interval | families | p | p (Holm) | wins / losses | verdict |",
+                  "|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
         for c in comp:
             lines.append(f"| {c['ours']} | {c['peer']} | {c['mean']:+.2f} | [{c['lo']:+.2f}, {c['hi']:+.2f}] | "
-                         f"{c['wins']} / {c['losses']} | {c['verdict']} |")  # fmt: skip
+                         f"{c['clusters']} | {c['p']:.4f} | {c['p_adj']:.4f} | {c['wins']} / {c['losses']} | "
+                         f"{c['verdict']} |")  # fmt: skip
+        notes = (*notes, VERDICT_RULE[0].upper() + VERDICT_RULE[1:] + ".")
     lines += [""] + [f"* {n}" for n in notes]
     return "\n".join(lines).rstrip() + "\n"
 
@@ -139,8 +248,8 @@ def forest_plot(splits: Sequence[tuple[str, Sequence[dict]]], path) -> None:
         ax.plot(c["mean"], y, "o", color=colours[c["verdict"]])
     ax.axvline(0, color="k", lw=0.8)
     ax.set_yticks(ys, [f"{name}: {c['ours']} vs {c['peer']}" for name, c in rows], fontsize=8)
-    ax.set_xlabel(f"Δ bad-2 nonocc, points (ours − peer)\n{CONFIDENCE:.0%} paired bootstrap interval over the test "
-                  "scenes")  # fmt: skip
+    ax.set_xlabel(f"Δ bad-2 nonocc, points (ours − peer)\n{CONFIDENCE:.0%} cluster-bootstrap interval over the "
+                  "test scene families; grey: tie (corrected sign-flip test)")  # fmt: skip
     fig.tight_layout()
     with atomic_write(path, "wb") as fh:
         fig.savefig(fh, format="png", dpi=110)
