@@ -114,11 +114,23 @@ def _cmd_preprocess(args) -> int:
     return 0
 
 
+def _ndisp_of(given: int | None, left) -> int:
+    """``--ndisp``, else the ndisp of the calib.txt in the left image's folder (Middlebury's layout)."""
+    if given is not None:
+        return given
+    from . import io
+
+    calib = Path(left).parent / "calib.txt"
+    if not calib.is_file():
+        raise ValueError(f"{left}: give --ndisp (no calib.txt beside it to read the range from)")
+    return io.read_calib(calib).ndisp
+
+
 def _cmd_match(args) -> int:
     from . import io, preprocess, registry
     from .timing import timed_match
 
-    ndisp = preprocess.scale_ndisp(args.ndisp, args.scale)  # checked before any work
+    ndisp = preprocess.scale_ndisp(_ndisp_of(args.ndisp, args.left), args.scale)  # checked before any work
     _check_output(args.output)
     options = _parse_sets(args.set)
     registry.check_options(args.method, options, cost=args.cost, hooks=False)  # before reading any image
@@ -201,12 +213,29 @@ def _cmd_tune(args) -> int:
     if sys.stderr.isatty():
         print(file=sys.stderr)
     print(tuning.result_markdown(result), end="")
+    print(apply_text(args.method, result.chosen), end="")
     if args.json:
         from . import io
 
         with io.atomic_write(args.json, "w") as fh:
             json.dump(dataclasses.asdict(result), fh, indent=1, default=list)
     return 0
+
+
+def _value_text(v) -> str:
+    return ",".join(map(str, v)) if isinstance(v, (list, tuple)) else str(v).lower() if isinstance(v, bool) else str(v)
+
+
+def apply_text(method: str, chosen: dict) -> str:
+    """How to run with the chosen values: the ``--set`` line and the config snippet."""
+    import yaml
+
+    sets = " ".join(f"--set {k}={_value_text(v)}" for k, v in chosen.items())
+    plain = {k: list(v) if isinstance(v, tuple) else v for k, v in chosen.items()}
+    snippet = yaml.safe_dump({"options": {method: plain}}, sort_keys=False, default_flow_style=False)
+    return f"\nApply on the command line:\n\n    {sets}\n\nor in a config:\n\n" + "".join(
+        f"    {line}\n" for line in snippet.splitlines()
+    )
 
 
 def _cmd_plan(args) -> int:
@@ -251,8 +280,18 @@ def _version() -> str:
         return "unknown"
 
 
+_DESCRIPTION = """Classic stereo matching compared as in Fsian et al.: match a pair, score a map, fetch a scene,
+tune a method on a protocol's tune side, plan a pipeline run, list the methods and options.
+
+examples:
+  stereomatch match im0.png im1.png --method sgm --cost census -o disp0.pfm   (ndisp from calib.txt)
+  stereomatch evaluate disp0.pfm gt.pfm --mask mask0nocc.png
+  stereomatch methods
+  python -m stereomatch --help"""
+
+
 def _build_parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="stereomatch", description=__doc__.split("\n")[0])
+    p = _Parser(prog="stereomatch", description=_DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--version", action="version", version=f"stereomatch {_version()}")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
@@ -292,14 +331,20 @@ def _build_parser() -> argparse.ArgumentParser:
     pp.add_argument("-o", "--output", required=True)
     pp.set_defaults(func=_cmd_preprocess)
 
+    from . import registry
+
+    methods, costs = list(registry.METHODS), list(registry.COSTS)
+    scale_help = "resize factor before matching, > 0 (1 = as read, 0.25 = quarter size; default 1)"
     m = sub.add_parser("match", help="compute one disparity map")
     m.add_argument("left")
     m.add_argument("right")
-    m.add_argument("--method", required=True)
-    m.add_argument("--cost", required=True)
-    m.add_argument("--ndisp", type=int, required=True, help="search range at full size")
-    m.add_argument("--scale", type=float, default=1.0)
-    m.add_argument("--set", action="append", metavar="KEY=VALUE", help="method option (repeatable)")
+    m.add_argument("--method", required=True, metavar="METHOD", help="one of: " + ", ".join(methods))
+    m.add_argument("--cost", required=True, metavar="COST",
+                   help="one of: " + ", ".join(costs) + " (each method takes some: `stereomatch methods`)")  # fmt: skip
+    m.add_argument("--ndisp", type=int, help="search range at full size (default: ndisp of the calib.txt beside LEFT)")
+    m.add_argument("--scale", type=float, default=1.0, help=scale_help)
+    set_help = "an option, repeatable: window=9, census.window=7,7, cbca.arm=9 (`stereomatch methods`)"
+    m.add_argument("--set", action="append", metavar="KEY=VALUE", help=set_help)
     m.add_argument("-o", "--output", required=True)
     m.set_defaults(func=_cmd_match)
 
@@ -318,9 +363,9 @@ def _build_parser() -> argparse.ArgumentParser:
     t.add_argument("--folds", choices=("loo", "none"), default="loo",
                    help="also leave each tune scene out in turn (loo), or not (none)")  # fmt: skip
     t.add_argument("--cache", help="JSON-lines file of evaluations: read first, appended to (resume)")
-    t.add_argument("--method", required=True)
-    t.add_argument("--cost", required=True)
-    t.add_argument("--scale", type=float, default=1.0)
+    t.add_argument("--method", required=True, metavar="METHOD", help="one of: " + ", ".join(methods))
+    t.add_argument("--cost", required=True, metavar="COST", help="one of: " + ", ".join(costs))
+    t.add_argument("--scale", type=float, default=1.0, help=scale_help)
     t.add_argument("--rounds", type=_positive_int, default=2, help="coordinate-search rounds (>= 1)")
     t.add_argument("--set", action="append", metavar="KEY=VALUE", help="an option held fixed (repeatable)")
     t.add_argument("--json", help="also write the full result here")
@@ -347,7 +392,13 @@ def _terminate(signum, frame):
 def main(argv: Sequence[str] | None = None) -> int:
     from .datasets.download import DownloadError
 
-    args = _build_parser().parse_args(argv)
+    parser = _build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if not argv:  # a bare call: the usage line and what to give
+        parser.print_usage(sys.stderr)
+        print("stereomatch: error: give a command (stereomatch --help lists them)", file=sys.stderr)
+        return 2
+    args = parser.parse_args(argv)
     previous = signal.signal(signal.SIGTERM, _terminate)
     try:
         return args.func(args)

@@ -1,0 +1,7 @@
+"""``python -m stereomatch``: the command line (:mod:`stereomatch.cli`)."""
+
+import sys
+
+from .cli import main
+
+sys.exit(main())
