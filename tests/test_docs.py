@@ -40,3 +40,12 @@ def test_every_docs_page_says_what_it_holds_and_its_links_resolve():
         assert "What you find here" in text.split("\n\n", 2)[1], page.name
         for link in re.findall(r"\]\(([^)#:]+)(?:#[^)]*)?\)", text):
             assert (page.parent / link).resolve().exists(), (page.name, link)
+
+
+def test_the_runnable_library_example_runs():
+    """docs/library.md's block marked runnable: the result object, validity, confidence, depth."""
+    text = (REPO / "docs" / "library.md").read_text()
+    _, _, rest = text.partition("runnable: `tests/test_docs.py` runs this block")
+    assert rest, "the runnable block is marked in docs/library.md"
+    block = re.search(r"```python\n(.*?)```", rest, re.S).group(1)
+    exec(compile(block, "docs/library.md", "exec"), {})

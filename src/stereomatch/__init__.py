@@ -10,13 +10,14 @@ steps every method can take), ``spec`` (what a plugin declares).
 
 from importlib.metadata import PackageNotFoundError, version
 
-from .registry import match, method_options
+from .registry import MatchResult, match, match_result, method_options
 
 try:  # one source: pyproject.toml's version, as installed
     __version__ = version("stereomatch")
 except PackageNotFoundError:  # a source tree on sys.path without an install
     __version__ = "0+unknown"
-__all__ = ["match", "METHODS", "COSTS", "PAPER_METHODS", "PAPER_COSTS", "method_options", "__version__"]
+__all__ = ["match", "match_result", "MatchResult", "METHODS", "COSTS", "PAPER_METHODS", "PAPER_COSTS",
+           "method_options", "__version__"]  # fmt: skip
 
 
 def __getattr__(name: str):

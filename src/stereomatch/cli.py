@@ -126,6 +126,33 @@ def _ndisp_of(given: int | None, left) -> int:
     return io.read_calib(calib).ndisp
 
 
+def _write_extras(args, result, calib, left_rgb, ndisp: int) -> None:
+    """The files beside the PFM that ``match`` was asked for."""
+    import numpy as np
+
+    from . import depth, io, preprocess
+
+    if args.validity:
+        io.write_png(args.validity, result.validity)
+    if args.right_map:
+        if result.right is None:
+            raise ValueError(f"{args.right_map}: no right map is computed (add lr_check to refine, or --confidence)")
+        io.write_pfm(args.right_map, result.right)
+    if args.confidence:
+        io.write_pfm(args.confidence, result.confidence)
+    if args.png:
+        io.write_png(args.png, depth.colorize(result.disparity, 0, ndisp - 1))
+    if calib is not None:
+        scale = result.disparity.shape[1] / calib.width
+        if args.depth:
+            io.write_pfm(args.depth, depth.depth_from_disparity(result.disparity, calib, scale))
+        if args.ply:
+            colour = left_rgb if args.scale == 1 else preprocess.resize_image(left_rgb.astype(np.float64), args.scale)
+            colour = np.clip(np.rint(colour), 0, 255).astype(np.uint8)
+            pts, cols = depth.point_cloud(result.disparity, calib, colour, scale)
+            depth.write_ply(args.ply, pts, cols)
+
+
 def _cmd_match(args) -> int:
     from . import io, preprocess, registry
     from .timing import timed_match
@@ -133,10 +160,29 @@ def _cmd_match(args) -> int:
     ndisp = preprocess.scale_ndisp(_ndisp_of(args.ndisp, args.left), args.scale)  # checked before any work
     _check_output(args.output)
     options = _parse_sets(args.set)
-    registry.check_options(args.method, options, cost=args.cost, hooks=False)  # before reading any image
+    values = registry.check_options(args.method, options, cost=args.cost, hooks=False)  # before reading any image
+    extra = {k: getattr(args, k) for k in ("validity", "right_map", "confidence", "png", "depth", "ply")}
+    if args.right_map and "lr_check" not in values["refine"] and not args.confidence:
+        raise ValueError(f"{args.right_map}: no right map is computed (add lr_check to refine, or --confidence)")
+    for path in filter(None, extra.values()):
+        _check_output(path)
+    calib = None
+    if args.depth or args.ply:
+        calib_path = Path(args.calib) if args.calib else Path(args.left).parent / "calib.txt"
+        if not calib_path.is_file():
+            raise ValueError(f"{calib_path}: --depth and --ply need the pair's calib.txt (or --calib FILE)")
+        calib = io.read_calib(calib_path)
     left, right = io.read_pair(args.left, args.right)
     gl, gr = preprocess.preprocess_pair(left, right, args.scale)
-    disp, seconds = timed_match(gl, gr, method=args.method, cost=args.cost, ndisp=ndisp, **options)
+    if any(extra.values()):
+        from .timing import timed
+
+        result, seconds = timed(registry.match_result, gl, gr, method=args.method, cost=args.cost, ndisp=ndisp,
+                                confidence=bool(args.confidence), **options)  # fmt: skip
+        disp = result.disparity
+        _write_extras(args, result, calib, left, ndisp)
+    else:
+        disp, seconds = timed_match(gl, gr, method=args.method, cost=args.cost, ndisp=ndisp, **options)
     io.write_pfm(args.output, disp)
     print(
         f"{args.method}-{args.cost}: {disp.shape[1]}x{disp.shape[0]}, ndisp {ndisp}, {seconds:.3f} s -> {args.output}"
@@ -284,9 +330,9 @@ _DESCRIPTION = """Classic stereo matching compared as in Fsian et al.: match a p
 tune a method on a protocol's tune side, plan a pipeline run, list the methods and options.
 
 examples:
-  stereomatch match im0.png im1.png --method sgm --cost census -o disp0.pfm   (ndisp from calib.txt)
+  stereomatch methods                                       (the methods, costs and options)
+  stereomatch match im0.png im1.png --method M --cost C -o disp0.pfm   (ndisp from calib.txt)
   stereomatch evaluate disp0.pfm gt.pfm --mask mask0nocc.png
-  stereomatch methods
   python -m stereomatch --help"""
 
 
@@ -345,7 +391,16 @@ def _build_parser() -> argparse.ArgumentParser:
     m.add_argument("--scale", type=float, default=1.0, help=scale_help)
     set_help = "an option, repeatable: window=9, census.window=7,7, cbca.arm=9 (`stereomatch methods`)"
     m.add_argument("--set", action="append", metavar="KEY=VALUE", help=set_help)
-    m.add_argument("-o", "--output", required=True)
+    m.add_argument("-o", "--output", required=True, help="the left disparity map (PFM, inf = invalid)")
+    m.add_argument("--validity", metavar="PNG", help="also each pixel's provenance (uint8 PNG: 0 valid, 1 occluded, "
+                   "2 mismatched, 3 invalid, 4-6 filled after 1-3)")  # fmt: skip
+    m.add_argument("--right-map", metavar="PFM", help="also the right view's map (needs lr_check in refine, or "
+                   "--confidence)")  # fmt: skip
+    m.add_argument("--confidence", metavar="PFM", help="also the left-right confidence in [0, 1]")
+    m.add_argument("--png", metavar="PNG", help="also a colour picture of the map with a colour bar in px")
+    m.add_argument("--depth", metavar="PFM", help="also the depth (the calib's baseline unit; needs calib.txt)")
+    m.add_argument("--ply", metavar="PLY", help="also a point cloud coloured from the left view (needs calib.txt)")
+    m.add_argument("--calib", metavar="FILE", help="calib.txt for --depth/--ply (default: beside LEFT)")
     m.set_defaults(func=_cmd_match)
 
     e = sub.add_parser("evaluate", help="metrics of a disparity map against ground truth")

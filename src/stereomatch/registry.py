@@ -44,6 +44,8 @@ __all__ = [
     "PAPER_METHODS",
     "PAPER_COSTS",
     "match",
+    "match_result",
+    "MatchResult",
     "method_options",
     "method_spec",
     "cost_spec",
@@ -435,6 +437,69 @@ def match(left: np.ndarray, right: np.ndarray, *, method: str, cost: str, ndisp:
     >>> int(np.median(d[:, 10:]))
     4
     """
+    return _run(left, right, method, cost, ndisp, options).disparity
+
+
+@dataclasses.dataclass(frozen=True)
+class MatchResult:
+    """What :func:`match_result` returns.
+
+    Attributes
+    ----------
+    disparity : (H, W) ndarray of float32
+        The left map, as :func:`match` returns it (NaN invalid).
+    validity : (H, W) ndarray of uint8
+        Each pixel's provenance through the refinement chain (:mod:`stereomatch.refinement`):
+        0 valid (the method's own disparity), 1 occluded, 2 mismatched, 3 invalid (left so by
+        the method), 4 / 5 / 6 filled by a step after it had been occluded / mismatched /
+        invalid. Pandora's validity bits say the same.
+    right : (H, W) ndarray of float32 or None
+        The right view's map (``x_left = x_right + d``) where a step needed it (``lr_check``)
+        or ``confidence`` was asked for.
+    confidence : (H, W) ndarray of float32 or None
+        With ``confidence=True``: the left-right agreement ``exp(-|d - d_R(x - d)|)`` (1: both
+        views agree exactly; 0 where the map or its match in the right map is invalid), times
+        0.5 at pixels a step filled. A free-of-learning confidence; sparsification by it
+        (keep the most confident pixels) is the intended use.
+    """
+
+    disparity: np.ndarray
+    validity: np.ndarray
+    right: np.ndarray | None = None
+    confidence: np.ndarray | None = None
+
+
+def match_result(left: np.ndarray, right: np.ndarray, *, method: str, cost: str, ndisp: int,
+                 confidence: bool = False, **options) -> MatchResult:  # fmt: skip
+    """:func:`match` with what a user of the map needs beside it: the validity of every pixel,
+    the right view's map where one was computed, and optionally a confidence (a second run of
+    the method on the mirrored pair where it gives no right map from one computation).
+
+    Examples
+    --------
+    >>> rng = np.random.default_rng(0)
+    >>> right = rng.uniform(0, 255, (40, 60))
+    >>> left = np.roll(right, 4, axis=1)
+    >>> r = match_result(left, right, method="bm", cost="sad", ndisp=8, refine=["lr_check"], confidence=True)
+    >>> int(np.median(r.disparity[:, 10:])), int(r.validity[20, 30]), float(r.confidence[20, 30])
+    (4, 0, 1.0)
+    """
+    return _run(left, right, method, cost, ndisp, options, want_confidence=bool(confidence))
+
+
+def _lr_confidence(disp: np.ndarray, right_map: np.ndarray) -> np.ndarray:
+    h, w = disp.shape
+    xs = np.broadcast_to(np.arange(w), (h, w))
+    xr = np.rint(xs - np.nan_to_num(disp, nan=0.0)).astype(np.int64)
+    inside = (xr >= 0) & (xr < w) & np.isfinite(disp)
+    dr = right_map[np.arange(h)[:, None], np.clip(xr, 0, w - 1)]
+    with np.errstate(invalid="ignore"):
+        conf = np.exp(-np.abs(disp - dr))
+    return np.where(inside & np.isfinite(conf), conf, 0.0).astype(np.float32)
+
+
+def _run(left, right, method: str, cost: str, ndisp: int, options: Mapping[str, Any],
+         want_confidence: bool = False) -> MatchResult:  # fmt: skip
     spec = method_spec(method)
     cost_spec(cost)
     left, right, ndisp = _check_pair(left, right, ndisp)
@@ -446,7 +511,8 @@ def match(left: np.ndarray, right: np.ndarray, *, method: str, cost: str, ndisp:
     bound = bind_cost(cost, values)
     own = {k: values[k] for k in spec.options}
     right_map = None
-    if "lr_check" in values["refine"] and spec.match_both is not None:  # both maps from one computation
+    wants_right = "lr_check" in values["refine"] or want_confidence
+    if wants_right and spec.match_both is not None:  # both maps from one computation
         disp, right_map = spec.match_both(left, right, cost=bound, ndisp=ndisp, **own)
         right_map = _checked_result(right_map, f"method {method!r}", left.shape, ndisp, "right map")
     else:
@@ -467,4 +533,12 @@ def match(left: np.ndarray, right: np.ndarray, *, method: str, cost: str, ndisp:
 
     state = RefineState.start(disp, left, right, bound, ndisp, right_view)
     steps = {r: _own(values, r) for r in values["refine"]}
-    return np.ascontiguousarray(run(state, list(steps), steps, check=checked), dtype=np.float32)
+    final = np.ascontiguousarray(run(state, list(steps), steps, check=checked), dtype=np.float32)
+    conf = None
+    if want_confidence:
+        from .refinement import FILLED_OCCLUSION
+
+        conf = _lr_confidence(final, right_view())
+        conf[state.labels >= FILLED_OCCLUSION] *= np.float32(0.5)
+    right_out = None if right_map is None else np.ascontiguousarray(right_map, np.float32)
+    return MatchResult(final, state.labels.copy(), right_out, conf)

@@ -17,7 +17,7 @@ import numpy as np
 
 from .registry import check_options, match
 
-__all__ = ["warm_up", "timed_match"]
+__all__ = ["warm_up", "timed_match", "timed"]
 
 
 def _crop(img: np.ndarray, h: int, w: int) -> np.ndarray:
@@ -64,3 +64,12 @@ def timed_match(
     t0 = time.perf_counter()
     disp = match(left, right, method=method, cost=cost, ndisp=ndisp, **options)
     return disp, time.perf_counter() - t0
+
+
+def timed(fn, left: np.ndarray, right: np.ndarray, *, method: str, cost: str, ndisp: int, **options):
+    """``fn(left, right, method=..., ...)`` (a :func:`stereomatch.match` variant) after the same
+    warm-up as :func:`timed_match`; returns its result and the call's seconds."""
+    warm_up(method, cost, left, right, **{k: v for k, v in options.items() if k != "confidence"})
+    t0 = time.perf_counter()
+    out = fn(left, right, method=method, cost=cost, ndisp=ndisp, **options)
+    return out, time.perf_counter() - t0

@@ -1,0 +1,113 @@
+"""What a user takes away beside the map: validity, the right map, a confidence, depth, a point
+cloud and a picture — each against a hand computation on a generated pair."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import pytest
+from helpers import scene
+
+from stereomatch import cli, depth, io, match, match_result
+from stereomatch.io import Calib
+
+
+def _calib(w=80, h=40, f=100.0, baseline=200.0, doffs=5.0, ndisp=16):
+    cam = np.array([[f, 0, w / 2], [0, f, h / 2], [0, 0, 1]], float)
+    return Calib(cam, cam.copy(), doffs, baseline, w, h, ndisp)
+
+
+def test_match_result_is_match_with_validity_right_map_and_confidence():
+    left, right, gt, nonocc, ndisp = scene("occlusion")
+    kw = dict(method="sgm", cost="census", ndisp=ndisp)
+    r = match_result(left, right, confidence=True, **kw)
+    np.testing.assert_array_equal(r.disparity, match(left, right, **kw))  # the same map, bit for bit
+    assert r.validity.dtype == np.uint8 and set(np.unique(r.validity)) <= {0, 1, 2, 3, 4, 5, 6}
+    occ = np.isfinite(gt) & ~nonocc
+    assert np.mean(r.validity[occ] == 4) > 0.6  # the scene's occlusions: filled after being occluded
+    assert np.mean(r.validity[nonocc] == 0) > 0.9
+    assert r.right is not None and r.right.shape == r.disparity.shape
+    assert r.confidence.min() >= 0 and r.confidence.max() <= 1
+    assert r.confidence[r.validity == 0].mean() > 2 * r.confidence[r.validity == 4].mean()
+    plain = match_result(left, right, method="bm", cost="sad", ndisp=ndisp)
+    assert plain.right is None and plain.confidence is None and (plain.validity == 0).all()
+
+
+def test_confidence_is_the_left_right_agreement():
+    d = np.full((3, 12), 2.0, np.float32)
+    dr = np.full((3, 12), 2.0, np.float32)
+    dr[1, 5] = 3.5  # left x = 7 matches right x = 5: disagreement 1.5
+    from stereomatch.registry import _lr_confidence
+
+    c = _lr_confidence(d, dr)
+    assert c[0, 7] == 1.0 and c[1, 7] == pytest.approx(np.exp(-1.5)) and (c[:, :2] == 0).all()  # x - d < 0
+
+
+def test_depth_follows_middleburys_formula_at_any_scale():
+    calib = _calib()
+    d = np.full((40, 80), 15.0, np.float32)
+    d[0, 0] = np.nan
+    z = depth.depth_from_disparity(d, calib)
+    assert z[5, 5] == pytest.approx(200.0 * 100.0 / (15.0 + 5.0)) and np.isnan(z[0, 0])
+    half = depth.depth_from_disparity(d[::2, ::2] / 2, calib, scale=0.5)  # the same scene at half size
+    assert half[3, 3] == pytest.approx(z[6, 6])
+    assert np.isnan(depth.depth_from_disparity(np.full((2, 2), -6.0), calib)).all()  # d + doffs <= 0
+
+
+def test_point_cloud_and_ply_round_trip(tmp_path):
+    calib = _calib()
+    d = np.full((40, 80), 15.0, np.float32)
+    d[:, :10] = np.nan
+    colour = np.zeros((40, 80, 3), np.uint8)
+    colour[..., 0] = 200
+    pts, cols = depth.point_cloud(d, calib, colour)
+    assert pts.shape == (40 * 70, 3) and cols.shape == pts.shape and (cols[:, 0] == 200).all()
+    z = 200.0 * 100.0 / 20.0
+    assert np.allclose(pts[:, 2], z)
+    first = pts[0]  # pixel (y 0, x 10): X = (10 - 40) Z / f, Y = (0 - 20) Z / f
+    assert first[0] == pytest.approx((10 - 40) * z / 100) and first[1] == pytest.approx((0 - 20) * z / 100)
+    depth.write_ply(tmp_path / "c.ply", pts, cols)
+    raw = (tmp_path / "c.ply").read_bytes()
+    head, body = raw.split(b"end_header\n", 1)
+    assert b"element vertex 2800" in head and b"property uchar red" in head
+    rec = np.frombuffer(body, dtype=[("x", "<f4"), ("y", "<f4"), ("z", "<f4"), ("r", "u1"), ("g", "u1"), ("b", "u1")])
+    np.testing.assert_array_equal(rec["z"], pts[:, 2]) and np.testing.assert_array_equal(rec["r"], cols[:, 0])
+
+
+def test_colorize_is_one_fixed_map_with_a_bar():
+    d = np.tile(np.linspace(0, 15, 64, dtype=np.float32), (20, 1))
+    d[0, 0] = np.nan
+    img = depth.colorize(d, 0, 15)
+    assert img.shape[0] == 20 + 30 and img.shape[1] == 64 and img.dtype == np.uint8
+    assert (img[0, 0] == 0).all()
+    lo = cv2.cvtColor(cv2.applyColorMap(np.array([[0]], np.uint8), cv2.COLORMAP_TURBO), cv2.COLOR_BGR2RGB)[0, 0]
+    np.testing.assert_array_equal(img[5, 0], lo)
+    with pytest.raises(ValueError, match="hi > lo"):
+        depth.colorize(d, 3, 3)
+
+
+def test_match_cli_writes_every_output(tmp_path, capsys):
+    rng = np.random.default_rng(0)
+    right = rng.integers(0, 256, (40, 80)).astype(np.uint8)
+    left = np.roll(right, 4, axis=1)
+    io.write_png(tmp_path / "im0.png", left)
+    io.write_png(tmp_path / "im1.png", right)
+    (tmp_path / "calib.txt").write_text("cam0=[100 0 40; 0 100 20; 0 0 1]\ncam1=[100 0 40; 0 100 20; 0 0 1]\n"
+                                        "doffs=5\nbaseline=200\nwidth=80\nheight=40\nndisp=8\n")  # fmt: skip
+    out = {k: tmp_path / f"o.{k}" for k in ("pfm", "validity", "right", "conf", "png", "depth", "ply")}
+    rc = cli.main(["match", str(tmp_path / "im0.png"), str(tmp_path / "im1.png"), "--method", "bm", "--cost", "sad",
+                   "--set", "window=5", "--set", "refine=lr_check,fill", "-o", str(out["pfm"]),
+                   "--validity", str(out["validity"]), "--right-map", str(out["right"]), "--confidence",
+                   str(out["conf"]), "--png", str(out["png"]), "--depth", str(out["depth"]),
+                   "--ply", str(out["ply"])])  # fmt: skip
+    assert rc == 0, capsys.readouterr().err
+    d = io.read_pfm(out["pfm"])
+    assert np.median(d[:, 10:]) == 4
+    v = cv2.imread(str(out["validity"]), cv2.IMREAD_UNCHANGED)
+    assert v.shape == (40, 80) and (v[:, :4] == 4).all()  # no right pixel sees x < 4: filled occlusions
+    assert io.read_pfm(out["depth"])[20, 40] == pytest.approx(200 * 100 / (4 + 5))
+    assert io.read_pfm(out["right"]).shape == (40, 80) and out["png"].stat().st_size > 0
+    assert out["ply"].read_bytes().startswith(b"ply\nformat binary_little_endian 1.0\n")
+    rc = cli.main(["match", str(tmp_path / "im0.png"), str(tmp_path / "im1.png"), "--method", "bm", "--cost", "sad",
+                   "--right-map", str(tmp_path / "r2.pfm"), "-o", str(tmp_path / "x.pfm")])  # fmt: skip
+    assert rc == 2 and "no right map is computed" in capsys.readouterr().err
