@@ -231,6 +231,13 @@ def test_tiny_run_outputs(tiny_run):
     ):
         img = cv2.imread(str(wd / f"results/figures/paper/{name}.png"))
         assert img is not None and img.shape[0] > 200 and img.std() > 10, name
+    import hashlib
+
+    digests: dict[str, str] = {}
+    for png in sorted((wd / "results/figures").rglob("*.png")):  # no figure is another's copy
+        digest = hashlib.sha256(png.read_bytes()).hexdigest()
+        assert digest not in digests, f"{png} duplicates {digests[digest]}"
+        digests[digest] = str(png)
     t1 = pd.read_csv(wd / "results/tables/table1.csv").set_index("dataset")
     assert t1.loc["synthetic", "pairs"] == 2 and t1.loc["skimage", "pairs"] == 1
     assert t1.loc["skimage", "resolution"] == "185x125"

@@ -24,6 +24,8 @@ import seaborn as sns  # noqa: E402
 from .registry import COSTS, METHODS  # noqa: E402
 
 __all__ = [
+    "method_colours",
+    "cost_colours",
     "disparity_grid",
     "accuracy_per_image",
     "corr_heatmap",
@@ -81,12 +83,36 @@ def disparity_grid(
     return fig
 
 
+def _palette(names, cmap: str) -> dict[str, tuple]:
+    """name (upper case, as the figures label it) -> a colour of ``cmap``, by registry order."""
+    colours = plt.get_cmap(cmap).colors
+    return {n.upper(): colours[i % len(colours)] for i, n in enumerate(names)}
+
+
+def method_colours() -> dict[str, tuple]:
+    """The one colour of each registered method in every figure (tab10, then tab20's, by the
+    registry's order: the paper's six first), keyed by the upper-case label."""
+    return _palette(METHODS, "tab10" if len(METHODS) <= 10 else "tab20")
+
+
+def cost_colours() -> dict[str, tuple]:
+    """The one colour of each registered cost in every figure (Set2, registry order)."""
+    return _palette(COSTS, "Set2")
+
+
+def _ordered(names, present) -> list[str]:
+    """``present`` labels (upper case) in the registry's order of ``names``."""
+    have = set(present)
+    return [n.upper() for n in names if n.upper() in have]
+
+
 def _image_label(df: pd.DataFrame) -> pd.Series:
     return df["dataset"] + "/" + df["scene"]
 
 
-def accuracy_per_image(scores: pd.DataFrame) -> plt.Figure:
-    """corr of every method on every image, one panel per cost (the paper's Fig 7)."""
+def accuracy_per_image(scores: pd.DataFrame, title: str = "Accuracy of every method on every image") -> plt.Figure:
+    """corr of every method on every image, one panel per cost (the paper's Fig 7 with the
+    paper's methods and costs)."""
     df = scores.assign(image=_image_label(scores), Method=scores["method"].str.upper())
     images = sorted(df["image"].unique())
     costs = [c for c in COSTS if c in set(df["cost"])] or list(COSTS[:1])
@@ -102,7 +128,8 @@ def accuracy_per_image(scores: pd.DataFrame) -> plt.Figure:
                 y="corr",
                 hue="Method",
                 order=images,
-                hue_order=[m.upper() for m in METHODS if m.upper() in set(sub["Method"])],
+                hue_order=_ordered(METHODS, sub["Method"]),
+                palette=method_colours(),
                 ax=ax,
                 linestyles="-",
                 markersize=4,
@@ -115,6 +142,7 @@ def accuracy_per_image(scores: pd.DataFrame) -> plt.Figure:
     axes[-1, 0].tick_params(axis="x", rotation=60)
     for lab in axes[-1, 0].get_xticklabels():
         lab.set_horizontalalignment("right")
+    fig.suptitle(title, fontsize=10)
     _legend_outside(fig, axes.ravel())
     return fig
 
@@ -132,7 +160,8 @@ def _legend_outside(fig: plt.Figure, axes, title: str | None = None) -> None:
             ax.get_legend().remove()
     width = fig.get_figwidth()
     right = 1.0 - min(0.35, (0.35 + 0.075 * max((len(x) for x in labels), default=4)) / width) if labels else 1.0
-    fig.tight_layout(rect=(0, 0, right, 1))
+    top = 0.95 if getattr(fig, "_suptitle", None) is not None else 1.0  # room for the title
+    fig.tight_layout(rect=(0, 0, right, top))
     if labels:
         fig.legend(handles, labels, loc="center left", bbox_to_anchor=(right, 0.5), fontsize=7, frameon=False,
                    title=title, title_fontsize=7)  # fmt: skip
@@ -159,7 +188,10 @@ def runtime_vs_accuracy(scores: pd.DataFrame) -> plt.Figure:
     agg["Method"] = agg["method"].str.upper()
     agg["Cost"] = agg["cost"].str.upper()
     fig, ax = plt.subplots(figsize=(5.5, 4))
-    sns.scatterplot(data=agg, x="seconds", y="corr", hue="Method", style="Cost", s=60, ax=ax)
+    sns.scatterplot(data=agg, x="seconds", y="corr", hue="Method", style="Cost", s=60, ax=ax,
+                    hue_order=_ordered(METHODS, agg["Method"]), style_order=_ordered(COSTS, agg["Cost"]),
+                    palette=method_colours())  # fmt: skip
+    ax.set_title("Runtime against accuracy (warm runs, compilation excluded)", fontsize=9)
     ax.set_xscale("log")
     # label the decades only: minor labels on a log axis spanning a few decades overlap
     ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
@@ -186,7 +218,8 @@ def left_montage(images: list[tuple[str, np.ndarray]], columns: int = 6) -> plt.
     for ax, (name, img) in zip(axes.flat, images):
         ax.imshow(img, cmap=None if np.ndim(img) == 3 else "gray")
         ax.set_title(name, fontsize=7)
-    fig.tight_layout()
+    fig.suptitle("The left image of every scene", fontsize=10)
+    fig.tight_layout(rect=(0, 0, 1, 0.95))
     return fig
 
 
@@ -259,7 +292,8 @@ def correlation_ranges(scores: pd.DataFrame, methods, costs) -> plt.Figure:
         mean = np.array([v["mean"] if v is not None else np.nan for v in vals])
         lo = np.array([v["mean"] - v["min"] if v is not None else np.nan for v in vals])
         hi = np.array([v["max"] - v["mean"] if v is not None else np.nan for v in vals])
-        ax.bar(xs + (j - (len(costs) - 1) / 2) * width, mean, width, yerr=[lo, hi], capsize=2, label=c.upper())
+        ax.bar(xs + (j - (len(costs) - 1) / 2) * width, mean, width, yerr=[lo, hi], capsize=2, label=c.upper(),
+               color=cost_colours()[c.upper()])  # fmt: skip
     ax.set_xticks(xs, [m.upper() for m in methods])
     ax.set_ylabel("corr with GT (mean, min-max)")
     ax.set_ylim(min(0.0, float(np.nanmin(agg["min"])) - 0.05) if len(agg) else 0.0, 1.0)
@@ -271,15 +305,17 @@ def correlation_ranges(scores: pd.DataFrame, methods, costs) -> plt.Figure:
 
 def accuracy_by_category(table: pd.DataFrame) -> plt.Figure:
     """Mean corr per texture category (low, medium, high), one panel per cost."""
-    costs = list(dict.fromkeys(table["cost"]))
+    costs = [c for c in COSTS if c in set(table["cost"])]  # the registry's order, as everywhere
     fig, axes = plt.subplots(1, max(1, len(costs)), figsize=(3.6 * max(1, len(costs)), 3.2), squeeze=False,
                              sharey=True)  # fmt: skip
     for ax, c in zip(axes[0], costs):
         sub = table[table["cost"] == c].assign(Method=lambda d: d["method"].str.upper())
-        sns.barplot(data=sub, x="category", y="mean_corr", hue="Method", order=["low", "medium", "high"], ax=ax)
+        sns.barplot(data=sub, x="category", y="mean_corr", hue="Method", order=["low", "medium", "high"], ax=ax,
+                    hue_order=_ordered(METHODS, sub["Method"]), palette=method_colours(), saturation=1)  # fmt: skip
         ax.set_title(c.upper(), fontsize=9)
         ax.set_xlabel("texture")
         ax.set_ylabel("mean corr")
         ax.grid(axis="y", alpha=0.3)
+    fig.suptitle("Accuracy by texture category", fontsize=10)
     _legend_outside(fig, axes[0])
     return fig

@@ -17,7 +17,9 @@ def main():
     costs = [c for c in PAPER_COSTS if c in set(scores["cost"])]
     methods = [m for m in PAPER_METHODS if m in set(scores["method"])]
     save_figure(figures.correlation_ranges(scores, methods, costs), snakemake.output.fig6)
-    save_figure(figures.accuracy_per_image(scores), snakemake.output.fig7)
+    paper = scores[scores["method"].isin(methods) & scores["cost"].isin(costs)]  # the paper's design only
+    save_figure(figures.accuracy_per_image(paper, "Fig. 7: accuracy of the paper's six algorithms on every image"),
+                snakemake.output.fig7)  # fmt: skip
 
 
 run(snakemake, main)
