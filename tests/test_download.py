@@ -348,3 +348,15 @@ def test_local_reads_a_folder_of_view1_view5_disp1(tmp_path, capsys):
     dest = datasets.fetch("local", "Art", tmp_path / "o", base_url=str(tmp_path / "mine"), gt_divisor=3)
     np.testing.assert_allclose(io.read_pfm(dest / "disp0.pfm"), np.rint(s.disp * 3) / 3, atol=1e-6)
     assert (dest / "mask0nocc.png").exists() and io.read_calib(dest / "calib.txt").ndisp % 8 == 0
+
+
+def test_an_error_about_a_removed_download_names_its_url(site, tmp_path):
+    """An archive without the scene's files is removed from the cache: the error names the URL,
+    not the cache path that no longer exists."""
+    site.files["/zip/Cable-perfect.zip"] = _zip([("Cable-perfect/readme.txt", b"nothing here")])
+    dest = tmp_path / "scenes" / "Cable"
+    with pytest.raises(ValueError) as exc:
+        datasets.fetch("middlebury2014", "Cable", dest, base_url=site.url, **FAST)
+    msg = str(exc.value)
+    assert site.url + "/zip/Cable-perfect.zip" in msg and "removed from the cache" in msg, msg
+    assert ".downloads" not in msg and not (tmp_path / "scenes" / ".downloads" / "Cable-perfect.zip").exists()

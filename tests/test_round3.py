@@ -592,3 +592,25 @@ def test_23_a_refetch_keeps_the_users_files(tmp_path):
     assert io.read_pfm(dest / "disp0.pfm").shape == (40, 64)
     datasets.fetch("synthetic", "slanted", dest, width=48, height=32, ndisp=8)  # and again: still kept
     assert (dest / "NOTES.txt").read_text() == "mine"
+
+
+def test_16_a_scale_that_cannot_be_held_is_one_line(tmp_path, capsys):
+    from stereomatch import cli
+    from stereomatch.datasets import fetch
+
+    dirs = [fetch("synthetic", n, tmp_path / n, width=64, height=48, ndisp=12) for n in ("slanted", "occlusion")]
+    rc = cli.main(["tune", *map(str, dirs), "--method", "bm", "--cost", "sad", "--scale", "100000", "--folds", "none"])
+    err = capsys.readouterr().err
+    assert rc == 2 and "scale 100000 makes the 64x48 image" in err and "lower the scale" in err
+    assert err.count("\n") == 1
+
+
+def test_21_a_derived_ground_truth_error_names_the_file_it_came_from(tmp_path):
+    from stereomatch import datasets
+
+    _legacy_scene(tmp_path / "keep" / "Aloe")
+    cv2.imwrite(str(tmp_path / "keep" / "Aloe" / "disp1.png"), np.zeros((60, 80), np.uint8))  # no known pixel
+    with pytest.raises(ValueError) as exc:
+        datasets.fetch("local", "Aloe", tmp_path / "out" / "Aloe", base_url=str(tmp_path / "keep"), gt_divisor=3)
+    msg = str(exc.value)
+    assert "keep/Aloe/disp1.png" in msg and "/.Aloe." not in msg and "out/Aloe/disp0.pfm" not in msg, msg

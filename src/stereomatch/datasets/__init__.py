@@ -175,8 +175,8 @@ def fetch(dataset: str, scene: str, dest: str | os.PathLike, options: FetchOptio
         try:
             src.fetch(scene, tmp, ctx)
             install(tmp, dest, origin(dataset, scene, opts))
-        except ValueError as exc:  # name the scene's path, never the staging folder that is removed
-            raise ValueError(str(exc).replace(str(tmp), str(dest))) from None
+        except ValueError as exc:  # name the scene's path or the URL, never a folder or file that is removed
+            raise ValueError(ctx.explain(str(exc).replace(str(tmp), str(dest)))) from None
         ctx.record()
         return dest
     finally:

@@ -111,6 +111,16 @@ class FetchContext:
     opts: FetchOptions
     cache: Path
     digests: dict[str, str] = dataclasses.field(default_factory=dict)
+    #: Local path (a cached download, an unpacked scratch folder) -> the URL it came from, so an
+    #: error about a file that is then removed names the download instead.
+    sources: dict[str, str] = dataclasses.field(default_factory=dict)
+
+    def explain(self, message: str) -> str:
+        """``message`` with every path of this fetch that no longer exists replaced by its URL."""
+        for path, url in sorted(self.sources.items(), key=lambda kv: -len(kv[0])):
+            if path in message and not Path(path).exists():
+                message = message.replace(path, f"{url} (a download, removed from the cache)")
+        return message
 
     def _expected(self, url: str, single: bool) -> str | None:
         if self.opts.sha256 and single:
@@ -124,6 +134,7 @@ class FetchContext:
         A cached file that fails its check (content or digest) is deleted and downloaded again.
         """
         expected = self._expected(url, single)
+        self.sources[str(dest)] = url
         if dest.exists():
             try:
                 verify_content(dest)
@@ -169,6 +180,9 @@ class FetchContext:
 
         scratch = self.cache / f".{label}.unpacked"
         shutil.rmtree(scratch, ignore_errors=True)
+        url = self.sources.get(str(archive))
+        if url:
+            self.sources[str(scratch)] = f"{url} (unpacked)"
         wanted = set(names)
         safe_extract(archive, scratch, members=lambda n: Path(n).name in wanted and where(n))
         return scratch

@@ -76,17 +76,19 @@ def fetch(scene: str, tmp: Path, ctx: FetchContext) -> None:
     for name in needed:
         if name not in files:
             raise ValueError(f"{folder / name}: missing from the scene folder")
+    made_from = dict(files)  # each file of the scene -> the user's file it came from
     if legacy:
+        made_from = {"im0.png": files["im0.png"], "im1.png": files["im1.png"], "disp0.pfm": legacy[0]}
         if not ctx.opts.gt_divisor:
             raise ValueError(
                 f"{legacy[0]}: an integer-scaled ground truth needs gt_divisor (the size factor its values "
                 f"carry: 2005/2006 FullSize 1, HalfSize 2, ThirdSize 3; 2003 quarter size 4)"
             )
         install_views(tmp, files["im0.png"], files["im1.png"], *legacy, ctx.opts.gt_divisor)
-        if "calib.txt" in files:  # a calib of the user's own wins over the derived one
-            shutil.copyfile(files["calib.txt"], tmp / "calib.txt")
-        if "mask0nocc.png" in files:
-            shutil.copyfile(files["mask0nocc.png"], tmp / "mask0nocc.png")
+        for name in ("calib.txt", "mask0nocc.png"):  # the user's own win over the derived ones
+            if name in files:
+                shutil.copyfile(files[name], tmp / name)
+                made_from[name] = files[name]
     else:
         for name, path in files.items():
             shutil.copyfile(path, tmp / name)
@@ -94,6 +96,6 @@ def fetch(scene: str, tmp: Path, ctx: FetchContext) -> None:
         load_scene(tmp)
     except ValueError as exc:
         msg = str(exc)
-        for name, path in files.items():
+        for name, path in made_from.items():  # name the user's file a scene file was made from
             msg = msg.replace(str(tmp / name), str(path))
         raise ValueError(msg) from None
