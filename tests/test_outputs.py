@@ -111,3 +111,50 @@ def test_match_cli_writes_every_output(tmp_path, capsys):
     rc = cli.main(["match", str(tmp_path / "im0.png"), str(tmp_path / "im1.png"), "--method", "bm", "--cost", "sad",
                    "--right-map", str(tmp_path / "r2.pfm"), "-o", str(tmp_path / "x.pfm")])  # fmt: skip
     assert rc == 2 and "no right map is computed" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    "method, cost",
+    [("bm", "sad"), ("bmdp", "sad"), ("bp", "sad"), ("gf", "sad"), ("hog", "sad"), ("dwac", "sad"),
+     ("sgm", "census"), ("mgm", "census"), ("crossbased", "census"), ("opencv_sgbm", "native")],
+)  # fmt: skip
+def test_negative_disparities_through_disparity_range(method, cost):
+    """A pair whose every disparity is -3 (the right view shifted the other way, as a verged rig
+    gives): matched with disparity_range=(-6, 1), every method finds -3."""
+    from stereomatch.datasets import synthetic
+    from stereomatch.preprocess import to_gray
+
+    s = synthetic.render_scene("slanted", width=96, height=64, ndisp=8)
+    base = to_gray(s.left)
+    left, right = base, np.roll(base, 3, axis=1)  # left(x) = right(x + 3): d = -3
+    d = match(left, right, method=method, cost=cost, disparity_range=(-6, 1))
+    core = d[8:-8, 16:-16]
+    assert np.nanmedian(core) == pytest.approx(-3, abs=0.26) and np.nanmin(d) >= -6 and np.nanmax(d) < 2
+    if method == "bm":  # the same as searching 0 .. 7 on the shifted pair, shifted back
+        shifted = match(left, np.roll(right, -6, axis=1), method=method, cost=cost, ndisp=8)
+        np.testing.assert_array_equal(d[:, 16:-16], shifted[:, 16:-16] - 6)
+
+
+def test_disparity_range_checks_and_right_map():
+    left, right = np.zeros((10, 40)), np.zeros((10, 40))
+    for rng, msg in (((3, 1), "dmax must be >= dmin"), ((-30, 30), "not fewer than the width"), ((0.5, 3), "two ints")):
+        with pytest.raises(ValueError, match=msg):
+            match(left, right, method="bm", cost="sad", disparity_range=rng)
+    with pytest.raises(ValueError, match="not both"):
+        match(left, right, method="bm", cost="sad", ndisp=4, disparity_range=(0, 3))
+    rng_ = np.random.default_rng(0)
+    base = rng_.uniform(0, 255, (30, 60))
+    r = match_result(base, np.roll(base, 2, axis=1), method="sgm", cost="census", disparity_range=(-5, 2))
+    assert np.nanmedian(r.right[:, 10:-10]) == pytest.approx(-2)  # the right view's map, in its own terms
+
+
+def test_match_cli_takes_a_disparity_range(tmp_path, capsys):
+    rng = np.random.default_rng(0)
+    base = rng.integers(0, 256, (40, 80)).astype(np.uint8)
+    io.write_png(tmp_path / "l.png", base)
+    io.write_png(tmp_path / "r.png", np.roll(base, 2, axis=1))  # d = -2
+    args = ["match", str(tmp_path / "l.png"), str(tmp_path / "r.png"), "--method", "bm", "--cost", "sad",
+            "--set", "window=5", "--disparity-range", "-4", "3", "-o", str(tmp_path / "d.pfm")]  # fmt: skip
+    assert cli.main(args) == 0, capsys.readouterr().err
+    assert np.median(io.read_pfm(tmp_path / "d.pfm")[:, 8:-8]) == -2
+    assert cli.main([*args, "--ndisp", "8"]) == 2 and "not both" in capsys.readouterr().err

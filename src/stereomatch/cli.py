@@ -126,7 +126,7 @@ def _ndisp_of(given: int | None, left) -> int:
     return io.read_calib(calib).ndisp
 
 
-def _write_extras(args, result, calib, left_rgb, ndisp: int) -> None:
+def _write_extras(args, result, calib, left_rgb, search: tuple[int, int]) -> None:
     """The files beside the PFM that ``match`` was asked for."""
     import numpy as np
 
@@ -141,7 +141,7 @@ def _write_extras(args, result, calib, left_rgb, ndisp: int) -> None:
     if args.confidence:
         io.write_pfm(args.confidence, result.confidence)
     if args.png:
-        io.write_png(args.png, depth.colorize(result.disparity, 0, ndisp - 1))
+        io.write_png(args.png, depth.colorize(result.disparity, search[0], max(search[1], search[0] + 1)))
     if calib is not None:
         scale = result.disparity.shape[1] / calib.width
         if args.depth:
@@ -154,10 +154,21 @@ def _write_extras(args, result, calib, left_rgb, ndisp: int) -> None:
 
 
 def _cmd_match(args) -> int:
+    import numpy as np
+
     from . import io, preprocess, registry
     from .timing import timed_match
 
-    ndisp = preprocess.scale_ndisp(_ndisp_of(args.ndisp, args.left), args.scale)  # checked before any work
+    search = {}
+    if args.disparity_range:  # dmin .. dmax at full size, scaled like ndisp
+        if args.ndisp is not None:
+            raise ValueError("give --ndisp or --disparity-range, not both")
+        lo, hi = int(np.floor(args.disparity_range[0] * args.scale)), int(np.ceil(args.disparity_range[1] * args.scale))
+        search = {"disparity_range": (lo, hi), "ndisp": None}
+        ndisp = hi - lo + 1
+    else:
+        ndisp = preprocess.scale_ndisp(_ndisp_of(args.ndisp, args.left), args.scale)  # checked before any work
+        search = {"ndisp": ndisp}
     _check_output(args.output)
     options = _parse_sets(args.set)
     values = registry.check_options(args.method, options, cost=args.cost, hooks=False)  # before reading any image
@@ -177,10 +188,14 @@ def _cmd_match(args) -> int:
     if any(extra.values()):
         from .timing import timed
 
-        result, seconds = timed(registry.match_result, gl, gr, method=args.method, cost=args.cost, ndisp=ndisp,
+        result, seconds = timed(registry.match_result, gl, gr, method=args.method, cost=args.cost, **search,
                                 confidence=bool(args.confidence), **options)  # fmt: skip
         disp = result.disparity
-        _write_extras(args, result, calib, left, ndisp)
+        _write_extras(args, result, calib, left, search.get("disparity_range") or (0, ndisp - 1))
+    elif search["ndisp"] is None:
+        from .timing import timed
+
+        disp, seconds = timed(registry.match, gl, gr, method=args.method, cost=args.cost, **search, **options)
     else:
         disp, seconds = timed_match(gl, gr, method=args.method, cost=args.cost, ndisp=ndisp, **options)
     io.write_pfm(args.output, disp)
@@ -389,6 +404,8 @@ def _build_parser() -> argparse.ArgumentParser:
                    help="one of: " + ", ".join(costs) + " (each method takes some: `stereomatch methods`)")  # fmt: skip
     m.add_argument("--ndisp", type=int, help="search range at full size (default: ndisp of the calib.txt beside LEFT)")
     m.add_argument("--scale", type=float, default=1.0, help=scale_help)
+    m.add_argument("--disparity-range", type=int, nargs=2, metavar=("DMIN", "DMAX"),
+                   help="search DMIN .. DMAX at full size instead of 0 .. ndisp - 1 (negative allowed)")  # fmt: skip
     set_help = "an option, repeatable: window=9, census.window=7,7, cbca.arm=9 (`stereomatch methods`)"
     m.add_argument("--set", action="append", metavar="KEY=VALUE", help=set_help)
     m.add_argument("-o", "--output", required=True, help="the left disparity map (PFM, inf = invalid)")

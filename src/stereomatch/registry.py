@@ -46,6 +46,7 @@ __all__ = [
     "match",
     "match_result",
     "MatchResult",
+    "disparity_search",
     "method_options",
     "method_spec",
     "cost_spec",
@@ -393,7 +394,51 @@ def _checked_result(disp, who: str, shape: tuple[int, int], ndisp: int, what: st
     return disp
 
 
-def match(left: np.ndarray, right: np.ndarray, *, method: str, cost: str, ndisp: int, **options) -> np.ndarray:
+def disparity_search(ndisp: int | None, disparity_range, width: int) -> tuple[int, int]:
+    """(dmin, count) of the disparities searched: ``disparity_range=(dmin, dmax)`` (inclusive,
+    negative values allowed) or ``ndisp`` as the shorthand for (0, ndisp - 1); one of the two."""
+    if disparity_range is None:
+        if ndisp is None:
+            raise ValueError("give ndisp or disparity_range=(dmin, dmax)")
+        return 0, ndisp
+    if ndisp is not None:
+        raise ValueError(f"give ndisp or disparity_range, not both (ndisp={ndisp!r}, "
+                         f"disparity_range={disparity_range!r})")  # fmt: skip
+    try:
+        dmin, dmax = disparity_range
+    except (TypeError, ValueError):
+        raise ValueError(f"disparity_range must be a pair (dmin, dmax), got {disparity_range!r}") from None
+    for v in (dmin, dmax):
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
+            raise ValueError(f"disparity_range must hold two ints, got {disparity_range!r}")
+    if not dmax >= dmin:
+        raise ValueError(f"disparity_range=({dmin}, {dmax}): dmax must be >= dmin")
+    if not dmax - dmin + 1 < width:
+        raise ValueError(f"disparity_range=({dmin}, {dmax}): {dmax - dmin + 1} disparities, not fewer than the "
+                         f"width {width}")  # fmt: skip
+    return int(dmin), int(dmax - dmin + 1)
+
+
+def _shift_right(right: np.ndarray, dmin: int) -> np.ndarray:
+    """``right'(x) = right(x - dmin)`` (edge columns repeated): matching left against right' at
+    d' = d - dmin is matching left against right at d, so every method, cost and step searches
+    any range as 0 .. count - 1."""
+    w = right.shape[1]
+    return np.ascontiguousarray(right[:, np.clip(np.arange(w) - dmin, 0, w - 1)])
+
+
+def _unshift_right_map(rmap: np.ndarray, dmin: int) -> np.ndarray:
+    """The right map of the shifted pair in the right view's own columns and disparities."""
+    w = rmap.shape[1]
+    src = np.arange(w) + dmin
+    out = np.full(rmap.shape, np.nan, np.float32)
+    ok = (src >= 0) & (src < w)
+    out[:, ok] = rmap[:, src[ok]] + dmin
+    return out
+
+
+def match(left: np.ndarray, right: np.ndarray, *, method: str, cost: str, ndisp: int | None = None,
+          disparity_range: tuple[int, int] | None = None, **options) -> np.ndarray:  # fmt: skip
     """Disparity of the left view by ``method`` with matching ``cost``.
 
     Parameters
@@ -406,8 +451,11 @@ def match(left: np.ndarray, right: np.ndarray, *, method: str, cost: str, ndisp:
         'dwac').
     cost : str
         A registered cost the method accepts (:data:`COSTS`; the paper's: 'sad', 'mse', 'ncc').
-    ndisp : int
+    ndisp : int, optional
         Disparities searched: 0 .. ndisp - 1, with ``x_right = x - d``; 1 <= ndisp < W.
+    disparity_range : (int, int), optional
+        Instead of ``ndisp``: the disparities dmin .. dmax (inclusive; negative allowed, as
+        OpenCV's ``minDisparity`` and Pandora's range), fewer than W of them.
     **options
         Method options and the costs' options (``stereomatch methods`` lists them with their
         defaults and allowed values); an unknown option or a bad value is an error.
@@ -415,8 +463,8 @@ def match(left: np.ndarray, right: np.ndarray, *, method: str, cost: str, ndisp:
     Returns
     -------
     (H, W) ndarray of float32
-        Left disparity, pixels, in [0, ndisp); NaN marks pixels a method leaves invalid (the
-        paper's six methods are dense).
+        Left disparity, pixels, in [0, ndisp) (or [dmin, dmax + 1)); NaN marks pixels a method
+        leaves invalid (the paper's six methods are dense).
 
     Raises
     ------
@@ -437,7 +485,7 @@ def match(left: np.ndarray, right: np.ndarray, *, method: str, cost: str, ndisp:
     >>> int(np.median(d[:, 10:]))
     4
     """
-    return _run(left, right, method, cost, ndisp, options).disparity
+    return _run(left, right, method, cost, ndisp, options, disparity_range=disparity_range).disparity
 
 
 @dataclasses.dataclass(frozen=True)
@@ -469,8 +517,9 @@ class MatchResult:
     confidence: np.ndarray | None = None
 
 
-def match_result(left: np.ndarray, right: np.ndarray, *, method: str, cost: str, ndisp: int,
-                 confidence: bool = False, **options) -> MatchResult:  # fmt: skip
+def match_result(left: np.ndarray, right: np.ndarray, *, method: str, cost: str, ndisp: int | None = None,
+                 disparity_range: tuple[int, int] | None = None, confidence: bool = False,
+                 **options) -> MatchResult:  # fmt: skip
     """:func:`match` with what a user of the map needs beside it: the validity of every pixel,
     the right view's map where one was computed, and optionally a confidence (a second run of
     the method on the mirrored pair where it gives no right map from one computation).
@@ -484,7 +533,9 @@ def match_result(left: np.ndarray, right: np.ndarray, *, method: str, cost: str,
     >>> int(np.median(r.disparity[:, 10:])), int(r.validity[20, 30]), float(r.confidence[20, 30])
     (4, 0, 1.0)
     """
-    return _run(left, right, method, cost, ndisp, options, want_confidence=bool(confidence))
+    return _run(
+        left, right, method, cost, ndisp, options, want_confidence=bool(confidence), disparity_range=disparity_range
+    )
 
 
 def _lr_confidence(disp: np.ndarray, right_map: np.ndarray) -> np.ndarray:
@@ -498,11 +549,14 @@ def _lr_confidence(disp: np.ndarray, right_map: np.ndarray) -> np.ndarray:
     return np.where(inside & np.isfinite(conf), conf, 0.0).astype(np.float32)
 
 
-def _run(left, right, method: str, cost: str, ndisp: int, options: Mapping[str, Any],
-         want_confidence: bool = False) -> MatchResult:  # fmt: skip
+def _run(left, right, method: str, cost: str, ndisp: int | None, options: Mapping[str, Any],
+         want_confidence: bool = False, disparity_range=None) -> MatchResult:  # fmt: skip
     spec = method_spec(method)
     cost_spec(cost)
+    dmin, ndisp = disparity_search(ndisp, disparity_range, np.shape(left)[1] if np.ndim(left) == 2 else 0)
     left, right, ndisp = _check_pair(left, right, ndisp)
+    if dmin:  # search dmin .. dmax as 0 .. ndisp - 1 against the shifted right view
+        right = _shift_right(right, dmin)
     values = check_options(method, options, cost=cost, shape=left.shape)
     if "memory_budget" not in spec.options:  # the methods with a budget option check it themselves
         from .memory import check_budget
@@ -541,4 +595,7 @@ def _run(left, right, method: str, cost: str, ndisp: int, options: Mapping[str, 
         conf = _lr_confidence(final, right_view())
         conf[state.labels >= FILLED_OCCLUSION] *= np.float32(0.5)
     right_out = None if right_map is None else np.ascontiguousarray(right_map, np.float32)
+    if dmin:
+        final = final + np.float32(dmin)
+        right_out = None if right_out is None else _unshift_right_map(right_out, dmin)
     return MatchResult(final, state.labels.copy(), right_out, conf)
