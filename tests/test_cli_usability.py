@@ -84,3 +84,32 @@ def test_tune_prints_the_set_line_and_a_config_snippet(tmp_path, capsys):
     # the line applies as printed: every option it sets is accepted as it is written
     sets = cli._parse_sets(line.replace("--set ", "").split())
     assert registry.check_options("sgm", sets, cost="census")
+
+
+def test_tune_reads_a_folder_in_the_2005_2006_layout(tmp_path, capsys):
+    from stereomatch.datasets import synthetic
+
+    for name in ("Aloe", "Baby1"):
+        s = synthetic.render_scene("occlusion", width=80, height=60, ndisp=12, seed=len(name))
+        d = tmp_path / "old" / name
+        d.mkdir(parents=True)
+        cv2.imwrite(str(d / "view1.png"), cv2.cvtColor(s.left, cv2.COLOR_RGB2BGR))
+        cv2.imwrite(str(d / "view5.png"), cv2.cvtColor(s.right, cv2.COLOR_RGB2BGR))
+        for f, g in (("disp1.png", s.disp), ("disp5.png", s.disp_right)):
+            cv2.imwrite(str(d / f), np.where(np.isfinite(g), np.rint(g * 3), 0).astype(np.uint8))
+    base = ["tune", str(tmp_path / "old" / "Aloe"), str(tmp_path / "old" / "Baby1"), "--method", "bm", "--cost",
+            "sad", "--rounds", "1", "--folds", "none", "--work", str(tmp_path / "work")]  # fmt: skip
+    assert cli.main(base) == 2 and "needs gt_divisor" in capsys.readouterr().err
+    assert cli.main([*base, "--gt-divisor", "3"]) == 0
+    assert "--set window=" in capsys.readouterr().out
+
+
+def test_a_protocol_without_its_data_says_what_it_needs(tmp_path, capsys):
+    (tmp_path / "config").mkdir()
+    p = tmp_path / "config" / "p.yaml"
+    p.write_text("sets:\n  q: {dataset: local, base_url: ../nowhere, scenes: [Teddy]}\n"
+                 "  s: {dataset: synthetic, scenes: [slanted]}\nsplits:\n  x: {tune: [q], test: [s]}\n")  # fmt: skip
+    rc = cli.main(["tune", "--method", "bm", "--cost", "sad", "--split", "x", "--protocol", str(p), "--work",
+                   str(tmp_path / "w")])  # fmt: skip
+    err = capsys.readouterr().err
+    assert rc == 2 and "set 'q' reads its scenes from" in err and "download by name" in err and err.count("\n") == 1

@@ -246,6 +246,21 @@ def _progress(label: str):
     return report
 
 
+def _as_scene(folder: Path, work: Path, gt_divisor: float | None) -> Path:
+    """A scene folder as tuning reads it: as it is when it has the layout (im0.png ...), else
+    read through the ``local`` dataset (MiddEval3's names, the 2005/2006 view1/view5/disp1
+    layout with ``--gt-divisor``) into ``work/local/<name>`` once."""
+    if (folder / "im0.png").is_file() or not folder.is_dir():
+        return folder
+    from .datasets import fetch, installed_origin, origin
+
+    dest = work / "local" / folder.name
+    kwargs = dict(base_url=str(folder.resolve().parent), gt_divisor=gt_divisor)
+    if installed_origin(dest) != json.loads(json.dumps(origin("local", folder.name, **kwargs), sort_keys=True)):
+        fetch("local", folder.name, dest, progress=False, **kwargs)
+    return dest
+
+
 def _cmd_tune(args) -> int:
     from . import preprocess, tuning
     from .registry import check_options
@@ -264,6 +279,7 @@ def _cmd_tune(args) -> int:
     elif args.scene_dirs:
         scenes = []
         for folder in args.scene_dirs:
+            folder = _as_scene(Path(folder), Path(args.work), args.gt_divisor)
             b = preprocess.preprocess_folder(folder, None, args.scale)
             scenes.append(tuning.TuneScene(Path(folder).name, b["left"], b["right"], b["gt"], b["nonocc"],
                                            int(b["ndisp"])))  # fmt: skip
@@ -431,7 +447,10 @@ def _build_parser() -> argparse.ArgumentParser:
     t.add_argument("scene_dirs", nargs="*", metavar="SCENE_DIR", help="scene folders to tune on (or --split)")
     t.add_argument("--protocol", default="config/protocol.yaml", help="the evaluation protocol (sets and splits)")
     t.add_argument("--split", help="tune on this split's tune side only (its test side is never read)")
-    t.add_argument("--work", default="resources/protocol", help="where the split's scenes are fetched to")
+    t.add_argument("--work", default="resources/protocol",
+                   help="where the split's scenes (or SCENE_DIRs in another layout) are fetched to")  # fmt: skip
+    t.add_argument("--gt-divisor", type=float,
+                   help="SCENE_DIRs in the 2005/2006 layout (view1/disp1.png): what GT values are divided by")  # fmt: skip
     t.add_argument("--folds", choices=("loo", "none"), default="loo",
                    help="also leave each tune scene out in turn (loo), or not (none)")  # fmt: skip
     t.add_argument("--cache", help="JSON-lines file of evaluations: read first, appended to (resume)")

@@ -172,6 +172,12 @@ def materialise(refs, root: str | Path) -> list[Path]:
         dest = Path(root) / r.set / r.scene
         kwargs = dict(base_url=r.base_url, **dict(r.options))
         if installed_origin(dest) != _jsonable(origin(r.dataset, r.scene, **kwargs)):
+            if r.dataset == "local" and r.base_url and not Path(r.base_url).is_dir():
+                raise ValueError(
+                    f"set {r.set!r} reads its scenes from {r.base_url}, which does not exist: put the scene folders "
+                    "there or point the set's base_url at your copy (the MiddEval3 and Middlebury 2005/2006 scenes "
+                    "download by name: stereomatch fetch middeval3 / middlebury2005 / middlebury2006)"
+                )
             fetch(r.dataset, r.scene, dest, progress=False, **kwargs)
         out.append(dest)
     return out
