@@ -449,8 +449,8 @@ def _build_parser() -> argparse.ArgumentParser:
     t.add_argument("--split", help="tune on this split's tune side only (its test side is never read)")
     t.add_argument("--work", default="resources/protocol",
                    help="where the split's scenes (or SCENE_DIRs in another layout) are fetched to")  # fmt: skip
-    t.add_argument("--gt-divisor", type=float,
-                   help="SCENE_DIRs in the 2005/2006 layout (view1/disp1.png): what GT values are divided by")  # fmt: skip
+    gt_help = "SCENE_DIRs in the 2005/2006 layout (view1/disp1.png): what the GT values are divided by"
+    t.add_argument("--gt-divisor", type=float, help=gt_help)
     t.add_argument("--folds", choices=("loo", "none"), default="loo",
                    help="also leave each tune scene out in turn (loo), or not (none)")  # fmt: skip
     t.add_argument("--cache", help="JSON-lines file of evaluations: read first, appended to (resume)")
