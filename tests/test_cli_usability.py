@@ -113,3 +113,22 @@ def test_a_protocol_without_its_data_says_what_it_needs(tmp_path, capsys):
                    str(tmp_path / "w")])  # fmt: skip
     err = capsys.readouterr().err
     assert rc == 2 and "set 'q' reads its scenes from" in err and "download by name" in err and err.count("\n") == 1
+
+
+def test_evaluate_split_scores_the_test_side_only(tmp_path, capsys):
+    import json
+
+    (tmp_path / "config").mkdir()
+    p = tmp_path / "config" / "p.yaml"
+    p.write_text("sets:\n  a: {dataset: synthetic, scenes: [slanted], width: 64, height: 48, ndisp: 12}\n"
+                 "  b: {dataset: synthetic, scenes: [occlusion, lowtexture], width: 64, height: 48, ndisp: 12}\n"
+                 "splits:\n  a-to-b: {tune: [a], test: [b]}\n")  # fmt: skip
+    out = tmp_path / "scores.json"
+    rc = cli.main(["evaluate-split", "--split", "a-to-b", "--protocol", str(p), "--work", str(tmp_path / "w"),
+                   "--method", "bm", "--cost", "sad", "--set", "window=5", "--json", str(out)])  # fmt: skip
+    text = capsys.readouterr().out
+    assert rc == 0 and "test side of a-to-b (2 scenes)" in text and "| mean |" in text
+    doc = json.loads(out.read_text())
+    assert [r["scene"] for r in doc["scenes"]] == ["b/occlusion", "b/lowtexture"]
+    assert not (tmp_path / "w" / "a").exists()  # the tune side was never fetched
+    assert 0 <= doc["mean"]["bad2_nonocc"] <= 100 and doc["options"] == {"window": 5}

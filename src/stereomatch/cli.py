@@ -299,6 +299,46 @@ def _cmd_tune(args) -> int:
     return 0
 
 
+def _cmd_evaluate_split(args) -> int:
+    """Score one method x cost on a protocol split's *test* side (its tune side is never read)."""
+    from . import metrics, protocol
+    from .registry import check_options
+    from .timing import timed_match
+
+    fixed = _parse_sets(args.set)
+    check_options(args.method, fixed, cost=args.cost, hooks=False)
+    if args.json:
+        _check_output(args.json)
+    sp = protocol.split(protocol.load(args.protocol), args.split)  # checked before any work
+    scenes = protocol.load_scenes(sp.test, args.work, args.scale)
+    rows = []
+    for s in scenes:
+        d, secs = timed_match(s.left, s.right, method=args.method, cost=args.cost, ndisp=s.ndisp, **fixed)
+        e = metrics.evaluate(d, s.gt, s.nonocc)
+        rows.append(dict(scene=s.name, seconds=secs, seconds_per_mp=metrics.time_per_mp(secs, d.shape),
+                         **{k: e[k] for k in _SPLIT_METRICS}))  # fmt: skip
+    keys = ["scene", *_SPLIT_METRICS, "seconds", "seconds_per_mp"]
+    print(f"{args.method}-{args.cost} on the test side of {args.split} ({len(rows)} scenes)\n")
+    print("| " + " | ".join(keys) + " |")
+    print("|" + "---|" * len(keys))
+    for r in rows:
+        print("| " + " | ".join(r["scene"] if k == "scene" else f"{r[k]:.3f}" for k in keys) + " |")
+    mean = {k: float(sum(r[k] for r in rows) / len(rows)) for k in keys[1:]}
+    print("| mean | " + " | ".join(f"{mean[k]:.3f}" for k in keys[1:]) + " |")
+    if args.json:
+        from . import io
+
+        with io.atomic_write(args.json, "w") as fh:
+            json.dump(dict(method=args.method, cost=args.cost, split=args.split, options=fixed, scenes=rows,
+                           mean=mean), fh, indent=1, default=list)  # fmt: skip
+    return 0
+
+
+#: The metrics ``evaluate-split`` reports per scene (non-occluded pixels, working resolution).
+_SPLIT_METRICS = ("bad0.5_nonocc", "bad1_nonocc", "bad2_nonocc", "bad4_nonocc", "avgerr_nonocc", "rms_nonocc",
+                  "density_nonocc")  # fmt: skip
+
+
 def _value_text(v) -> str:
     return ",".join(map(str, v)) if isinstance(v, (list, tuple)) else str(v).lower() if isinstance(v, bool) else str(v)
 
@@ -461,6 +501,17 @@ def _build_parser() -> argparse.ArgumentParser:
     t.add_argument("--set", action="append", metavar="KEY=VALUE", help="an option held fixed (repeatable)")
     t.add_argument("--json", help="also write the full result here")
     t.set_defaults(func=_cmd_tune)
+
+    es = sub.add_parser("evaluate-split", help="score a method x cost on a protocol split's test side")
+    es.add_argument("--split", required=True, help="the split whose test side is scored")
+    es.add_argument("--protocol", default="config/protocol.yaml", help="the evaluation protocol (sets and splits)")
+    es.add_argument("--work", default="resources/protocol", help="where the split's scenes are fetched to")
+    es.add_argument("--method", required=True, metavar="METHOD", help="one of: " + ", ".join(methods))
+    es.add_argument("--cost", required=True, metavar="COST", help="one of: " + ", ".join(costs))
+    es.add_argument("--scale", type=float, default=1.0, help=scale_help)
+    es.add_argument("--set", action="append", metavar="KEY=VALUE", help="an option (repeatable): what tune printed")
+    es.add_argument("--json", help="also write the per-scene scores here (nothing is written otherwise)")
+    es.set_defaults(func=_cmd_evaluate_split)
 
     pl = sub.add_parser("plan", help="estimate a pipeline config's maps and run time before running it")
     pl.add_argument("--configfile", nargs="+", required=True, help="config files, merged in order")
