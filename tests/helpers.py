@@ -19,3 +19,16 @@ def scores(name, method, cost, **kw):
     left, right, gt, nonocc, ndisp = scene(name)
     d = match(left, right, method=method, cost=cost, ndisp=ndisp, **kw)
     return d, metrics.evaluate(d, gt, nonocc)
+
+
+def plugin_site(root, package: str, entry_points: str, modules: dict[str, str]):
+    """What ``pip install`` of a plugin would leave in ``root``: a dist-info with METADATA and
+    ``entry_points`` (the text of entry_points.txt), and the ``modules`` (name -> source).
+    Returns ``root``, for ``sys.path``."""
+    info = root / f"{package.replace('-', '_')}-0.1.0.dist-info"
+    info.mkdir(parents=True)
+    (info / "METADATA").write_text(f"Metadata-Version: 2.1\nName: {package}\nVersion: 0.1.0\n")
+    (info / "entry_points.txt").write_text(entry_points)
+    for name, source in modules.items():
+        (root / f"{name}.py").write_text(source)
+    return root

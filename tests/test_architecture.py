@@ -223,16 +223,14 @@ def test_a_test_hook_is_not_a_user_option():
 def test_a_namespace_clash_between_packages_is_an_error_naming_both(tmp_path, monkeypatch):
     """A plugin cost called ``fill`` would own ``fill.*`` like the refinement step: refused at
     discovery, naming both packages."""
+    from helpers import plugin_site
+
     from stereomatch import discovery
 
-    site = tmp_path / "site"
-    info = site / "stereomatch_clash-0.1.0.dist-info"
-    info.mkdir(parents=True)
-    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: stereomatch-clash\nVersion: 0.1.0\n")
-    (info / "entry_points.txt").write_text("[stereomatch.costs]\nfill = stereomatch_clash:SPEC\n")
-    (site / "stereomatch_clash.py").write_text(
-        "from stereomatch.costs import sad\nimport dataclasses\nSPEC = dataclasses.replace(sad.SPEC, name='fill')\n"
-    )
+    source = ("from stereomatch.costs import sad\nimport dataclasses\n"
+              "SPEC = dataclasses.replace(sad.SPEC, name='fill')\n")  # fmt: skip
+    site = plugin_site(tmp_path / "site", "stereomatch-clash", "[stereomatch.costs]\nfill = stereomatch_clash:SPEC\n",
+                       {"stereomatch_clash": source})  # fmt: skip
     monkeypatch.syspath_prepend(str(site))
     registry._reload()
     try:

@@ -86,18 +86,13 @@ def test_2_sgm_with_median_after_the_check_sets_no_valid_pixel_to_zero():
 def bad_step(tmp_path, monkeypatch):
     """A generated plugin refinement step (registered through a dist-info) whose output the
     test chooses: ``BAD["out"]`` is a function of the map."""
-    site = tmp_path / "site"
-    info = site / "stereomatch_badstep-0.1.0.dist-info"
-    info.mkdir(parents=True)
-    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: stereomatch-badstep\nVersion: 0.1.0\n")
-    (info / "entry_points.txt").write_text("[stereomatch.refinements]\nbadstep = stereomatch_badstep:SPEC\n")
-    (site / "stereomatch_badstep.py").write_text(
-        "from stereomatch.spec import RefinementSpec\n"
-        "OUT = {}\n"
-        "def apply(state):\n"
-        "    state.disp = OUT['out'](state.disp)\n"
-        "SPEC = RefinementSpec(name='badstep', summary='writes what the test says', apply=apply)\n"
-    )
+    from helpers import plugin_site
+
+    source = ("from stereomatch.spec import RefinementSpec\nOUT = {}\ndef apply(state):\n"
+              "    state.disp = OUT['out'](state.disp)\n"
+              "SPEC = RefinementSpec(name='badstep', summary='writes what the test says', apply=apply)\n")  # fmt: skip
+    eps = "[stereomatch.refinements]\nbadstep = stereomatch_badstep:SPEC\n"
+    site = plugin_site(tmp_path / "site", "stereomatch-badstep", eps, {"stereomatch_badstep": source})
     monkeypatch.syspath_prepend(str(site))
     registry._reload()
     import stereomatch_badstep
