@@ -158,3 +158,30 @@ def test_match_cli_takes_a_disparity_range(tmp_path, capsys):
     assert cli.main(args) == 0, capsys.readouterr().err
     assert np.median(io.read_pfm(tmp_path / "d.pfm")[:, 8:-8]) == -2
     assert cli.main([*args, "--ndisp", "8"]) == 2 and "not both" in capsys.readouterr().err
+
+
+def test_16_bit_and_float_views_read_losslessly_with_a_nodata_mask(tmp_path, capsys):
+    rng = np.random.default_rng(0)
+    right8 = rng.integers(0, 256, (40, 80)).astype(np.uint8)
+    left8 = np.roll(right8, 3, axis=1)
+    io.write_png(tmp_path / "l8.png", left8)
+    io.write_png(tmp_path / "r8.png", right8)
+    cv2.imwrite(str(tmp_path / "l16.png"), left8.astype(np.uint16) * 257)
+    cv2.imwrite(str(tmp_path / "r16.png"), right8.astype(np.uint16) * 257)
+    view, nodata = io.read_view(tmp_path / "l16.png")
+    assert view.dtype == np.float64 and np.array_equal(view, left8) and not nodata.any()
+    lf = left8.astype(np.float32)
+    lf[5:10, 20:30] = np.nan  # no value there
+    io.write_pfm(tmp_path / "lf.pfm", lf)
+    io.write_pfm(tmp_path / "rf.pfm", right8.astype(np.float32))
+    common = ["--method", "bm", "--cost", "sad", "--ndisp", "8", "--set", "window=5"]
+    for name in ("8", "16"):
+        assert cli.main(["match", str(tmp_path / f"l{name}.png"), str(tmp_path / f"r{name}.png"), *common, "-o",
+                         str(tmp_path / f"d{name}.pfm")]) == 0  # fmt: skip
+    np.testing.assert_array_equal(io.read_pfm(tmp_path / "d8.pfm"), io.read_pfm(tmp_path / "d16.pfm"))
+    assert cli.main(["match", str(tmp_path / "lf.pfm"), str(tmp_path / "rf.pfm"), *common, "-o",
+                     str(tmp_path / "df.pfm"), "--validity", str(tmp_path / "v.png")]) == 0  # fmt: skip
+    d = io.read_pfm(tmp_path / "df.pfm")
+    v = cv2.imread(str(tmp_path / "v.png"), cv2.IMREAD_UNCHANGED)
+    assert np.isinf(d[5:10, 20:30]).all() and (v[5:10, 20:30] == 7).all() and (v[20:] == 0).all()
+    assert np.median(d[20:, 10:]) == 3

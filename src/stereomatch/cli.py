@@ -183,13 +183,23 @@ def _cmd_match(args) -> int:
         if not calib_path.is_file():
             raise ValueError(f"{calib_path}: --depth and --ply need the pair's calib.txt (or --calib FILE)")
         calib = io.read_calib(calib_path)
-    left, right = io.read_pair(args.left, args.right)
+    (left, nodata), (right, _) = io.read_view(args.left), io.read_view(args.right)  # 16-bit and float too
+    if left.dtype == np.uint8 and right.dtype == np.uint8:
+        left, right = io.read_pair(args.left, args.right)  # 8-bit: as always (sizes checked there)
+    elif left.shape[:2] != right.shape[:2]:
+        raise ValueError(f"{args.right}: image size {right.shape[1]}x{right.shape[0]} differs from {args.left} "
+                         f"({left.shape[1]}x{left.shape[0]})")  # fmt: skip
     gl, gr = preprocess.preprocess_pair(left, right, args.scale)
+    if nodata.any():  # the left view's pixels without a value: left invalid (validity 7), through match_result
+        nodata = preprocess.resize_image(nodata.astype(np.float64), args.scale) > 0
+        extra["nodata"] = True
+    else:
+        nodata = None
     if any(extra.values()):
         from .timing import timed
 
         result, seconds = timed(registry.match_result, gl, gr, method=args.method, cost=args.cost, **search,
-                                confidence=bool(args.confidence), **options)  # fmt: skip
+                                confidence=bool(args.confidence), nodata=nodata, **options)  # fmt: skip
         disp = result.disparity
         _write_extras(args, result, calib, left, search.get("disparity_range") or (0, ndisp - 1))
     elif search["ndisp"] is None:

@@ -35,6 +35,7 @@ __all__ = [
     "write_png",
     "read_mask",
     "read_nonocc",
+    "read_view",
     "read_scaled_disparity",
     "read_pair",
     "read_ground_truth",
@@ -370,6 +371,41 @@ def read_image(path: PathLike) -> np.ndarray:
             img = img[:, :, :3]
         img = np.ascontiguousarray(img[:, :, ::-1])
     return img
+
+
+def read_view(path: PathLike) -> tuple[np.ndarray, np.ndarray]:
+    """Read a view for matching, losslessly, in grey-level units: 8-bit files as
+    :func:`read_image` reads them (uint8), 16-bit PNG/TIFF divided by 257 (65535 -> 255, exact in
+    float64), float TIFF/PFM as they are (taken as grey levels; NaN or ±inf pixels are *nodata*).
+
+    Returns
+    -------
+    image : (H, W, 3) RGB or (H, W) gray ndarray, uint8 for an 8-bit file, else float64
+        Nodata pixels set to 0 (they are masked, not matched).
+    nodata : (H, W) ndarray of bool
+        Pixels with no valid value (non-finite in a float file).
+    """
+    path = Path(path)
+    if path.suffix.lower() == ".pfm":
+        img = read_pfm(path).astype(np.float64)
+    else:
+        img = _imread(path)
+        if img.dtype == np.uint8:
+            img = read_image(path)
+            return img, np.zeros(img.shape[:2], bool)
+        if img.ndim == 3:
+            img = img[:, :, :3][:, :, ::-1]
+        if img.dtype == np.uint16:
+            img = img.astype(np.float64) / 257.0
+        elif img.dtype in (np.float32, np.float64):
+            img = img.astype(np.float64)
+        else:
+            raise ValueError(f"{path}: images of {img.dtype} are not read (8- or 16-bit integer, or float)")
+    bad = ~np.isfinite(img)
+    nodata = bad.any(axis=2) if img.ndim == 3 else bad
+    if nodata.all():
+        raise ValueError(f"{path}: no pixel has a value (all NaN or inf)")
+    return np.ascontiguousarray(np.where(bad, 0.0, img)), nodata
 
 
 def write_png(path: PathLike, image: np.ndarray) -> None:

@@ -500,7 +500,8 @@ class MatchResult:
         Each pixel's provenance through the refinement chain (:mod:`stereomatch.refinement`):
         0 valid (the method's own disparity), 1 occluded, 2 mismatched, 3 invalid (left so by
         the method), 4 / 5 / 6 filled by a step after it had been occluded / mismatched /
-        invalid. Pandora's validity bits say the same.
+        invalid, 7 no input value (``nodata``: the left view's pixels without a value, as
+        :func:`stereomatch.io.read_view` finds them). Pandora's validity bits say the same.
     right : (H, W) ndarray of float32 or None
         The right view's map (``x_left = x_right + d``) where a step needed it (``lr_check``)
         or ``confidence`` was asked for.
@@ -519,7 +520,7 @@ class MatchResult:
 
 def match_result(left: np.ndarray, right: np.ndarray, *, method: str, cost: str, ndisp: int | None = None,
                  disparity_range: tuple[int, int] | None = None, confidence: bool = False,
-                 **options) -> MatchResult:  # fmt: skip
+                 nodata: np.ndarray | None = None, **options) -> MatchResult:  # fmt: skip
     """:func:`match` with what a user of the map needs beside it: the validity of every pixel,
     the right view's map where one was computed, and optionally a confidence (a second run of
     the method on the mirrored pair where it gives no right map from one computation).
@@ -533,9 +534,20 @@ def match_result(left: np.ndarray, right: np.ndarray, *, method: str, cost: str,
     >>> int(np.median(r.disparity[:, 10:])), int(r.validity[20, 30]), float(r.confidence[20, 30])
     (4, 0, 1.0)
     """
-    return _run(
-        left, right, method, cost, ndisp, options, want_confidence=bool(confidence), disparity_range=disparity_range
-    )
+    if nodata is not None:
+        nodata = np.asarray(nodata)
+        if nodata.dtype != bool or nodata.shape != np.shape(left):
+            raise ValueError(f"nodata must be an (H, W) bool mask of the left view, got {nodata.dtype} {nodata.shape}")
+    out = _run(left, right, method, cost, ndisp, options, want_confidence=bool(confidence),
+               disparity_range=disparity_range)  # fmt: skip
+    if nodata is None or not nodata.any():
+        return out
+    from .refinement import INVALID_INPUT
+
+    disp, labels = out.disparity.copy(), out.validity.copy()
+    disp[nodata], labels[nodata] = np.nan, INVALID_INPUT
+    conf = None if out.confidence is None else np.where(nodata, np.float32(0), out.confidence)
+    return MatchResult(disp, labels, out.right, conf)
 
 
 def _lr_confidence(disp: np.ndarray, right_map: np.ndarray) -> np.ndarray:

@@ -69,8 +69,8 @@ def timed_match(
 def timed(fn, left: np.ndarray, right: np.ndarray, *, method: str, cost: str, ndisp: int | None = None, **options):
     """``fn(left, right, method=..., ...)`` (a :func:`stereomatch.match` variant) after the same
     warm-up as :func:`timed_match`; returns its result and the call's seconds."""
-    warm_up(method, cost, left, right, **{k: v for k, v in options.items() if k not in ("confidence",
-                                                                                      "disparity_range")})  # fmt: skip
+    warm_up(method, cost, left, right, **{k: v for k, v in options.items()
+                                          if k not in ("confidence", "disparity_range", "nodata")})  # fmt: skip
     t0 = time.perf_counter()
     out = fn(left, right, method=method, cost=cost, ndisp=ndisp, **options)
     return out, time.perf_counter() - t0

@@ -26,12 +26,14 @@ from typing import Any
 import numpy as np
 
 __all__ = ["VALID", "OCCLUDED", "MISMATCHED", "INVALID", "FILLED_OCCLUSION", "FILLED_MISMATCH", "FILLED_INVALID",
-           "FILLED", "RefineState", "run"]  # fmt: skip
+           "INVALID_INPUT", "FILLED", "RefineState", "run"]  # fmt: skip
 
 #: Labels of :attr:`RefineState.labels`: a valid disparity, or why a pixel is invalid.
 VALID, OCCLUDED, MISMATCHED, INVALID = 0, 1, 2, 3
 #: A pixel a step filled, with the reason it had been invalid (the invalid label + 3).
 FILLED_OCCLUSION, FILLED_MISMATCH, FILLED_INVALID = 4, 5, 6
+#: A pixel of the left view without a value (a nodata mask): never matched, never filled.
+INVALID_INPUT = 7
 #: Invalid label -> the label of the same pixel once filled.
 FILLED = {OCCLUDED: FILLED_OCCLUSION, MISMATCHED: FILLED_MISMATCH, INVALID: FILLED_INVALID}
 
