@@ -128,10 +128,7 @@ def path_reference(C, img, dx, dy, p1, p2, gamma, adapt):
     def term(q, qy, qx, y, x):
         prev = L[qy, qx]
         m = prev.min()
-        q2 = p2
-        if adapt:
-            q2 = int(p2 * gamma / (gamma + abs(float(img[y, x]) - float(img[qy, qx]))))
-            q2 = max(q2, p1 + 1) if p2 > p1 else p2
+        q2 = int(sg.penalty2.py_func(p1, p2, gamma, adapt, float(img[y, x]), float(img[qy, qx])))  # the one rule
         up = np.concatenate([prev[1:], [big]]) + p1
         down = np.concatenate([[big], prev[:-1]]) + p1
         return np.minimum(np.minimum(prev, np.minimum(up, down)), m + q2) - m

@@ -173,10 +173,8 @@ def aggregate_path_reference(C, img, dx, dy, p1, p2, gamma, adapt):
                 continue
             prev = L[yp, xp]
             m = prev.min()
-            q2 = p2
-            if adapt:
-                q2 = int(p2 * gamma / (gamma + abs(float(img[y, x]) - float(img[yp, xp]))))
-                q2 = max(q2, p1 + 1) if p2 > p1 else p2
+            # the kernels' rule itself, run as plain Python (one rule, two callers)
+            q2 = int(_penalty2.py_func(p1, p2, gamma, adapt, float(img[y, x]), float(img[yp, xp])))
             up = np.concatenate([prev[1:], [np.iinfo(np.int64).max // 4]]) + p1
             down = np.concatenate([[np.iinfo(np.int64).max // 4], prev[:-1]]) + p1
             L[y, x] = C[y, x] + np.minimum(np.minimum(prev, np.minimum(up, down)), m + q2) - m
