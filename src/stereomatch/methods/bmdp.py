@@ -33,7 +33,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from ..costs import cost_volume, slice_contrast
+from ..costs import cost_volume
+from ..disparity import slice_contrast
 from ..spec import MethodSpec, Option
 
 OPTIONS = {

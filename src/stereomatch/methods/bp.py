@@ -18,7 +18,7 @@ Vision", IJCV 70(1), 2006, with its three speed-ups:
 
 Data term: ``lam * min(C / κ, tau)`` with C the chosen cost from :mod:`stereomatch.costs` and
 κ the pair's cost contrast, the mean over pixels of (mean_d C - min_d C) (computed in a first
-streaming pass over the slices; :func:`stereomatch.costs.slice_contrast`). So ``tau`` and
+streaming pass over the slices; :func:`stereomatch.disparity.slice_contrast`). So ``tau`` and
 ``lam`` are unitless, the same kind of number for every cost, and a dark or low-contrast pair
 (whose SAD or NCC differences are all small) gets the same balance between data and smoothness
 as a well-exposed one instead of silently over-smoothing (``adaptive=False``: κ = 1, tau and
@@ -66,7 +66,8 @@ import cv2
 import numba
 import numpy as np
 
-from ..costs import cost_slices, slice_contrast
+from ..costs import cost_slices
+from ..disparity import slice_contrast
 from ..memory import check_budget
 from ..spec import MethodSpec, Option
 
@@ -634,7 +635,7 @@ def match_bp(
     data = _data_term(slices(), left.shape, ndisp, lam32, tau32)
     best, c_prev, c_best, c_next = levels_run.run(data, last=True)
     if subpixel:
-        from ..costs import subpixel_parabola
+        from ..disparity import subpixel_parabola
 
         return subpixel_parabola(best, c_prev, c_best, c_next)
     return best.astype(np.float32)

@@ -206,7 +206,7 @@ def finish(S, want_right, subpixel):
     map ``d_R(x) = argmin_d S(x + d, d)`` from one aggregated volume."""
     best, c_prev, c_best, c_next, right_map = winners(np.ascontiguousarray(S), want_right)
     if subpixel:
-        from ..costs import subpixel_parabola
+        from ..disparity import subpixel_parabola
 
         best = subpixel_parabola(best, c_prev, c_best, c_next)
     return best, right_map

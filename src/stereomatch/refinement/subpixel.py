@@ -18,7 +18,7 @@ __all__ = ["refine", "SPEC"]
 
 def refine(disp, left, right, cost, ndisp: int, window: int) -> np.ndarray:
     """(H, W) float32: ``disp`` with its integer disparities refined (streams the slices)."""
-    from ..costs import subpixel_parabola
+    from ..disparity import subpixel_parabola
 
     disp = np.asarray(disp, np.float32)
     integral = ~np.isnan(disp) & (disp == np.rint(disp))
