@@ -20,7 +20,7 @@ from collections.abc import Mapping
 from importlib import metadata
 from typing import Any
 
-from .spec import AggregationSpec, Cost, CostSpec, MethodSpec, RefinementSpec, Step
+from .spec import AggregationSpec, BoundAggregation, Cost, CostSpec, MethodSpec, RefinementSpec
 
 __all__ = [
     "METHOD_GROUP",
@@ -245,5 +245,5 @@ def bind_cost(cost: str, params: Mapping[str, Any]) -> Cost:
     step = None
     if name != "none":
         agg = aggregation_spec(name)
-        step = Step(agg, own_values(agg, params))
+        step = BoundAggregation(agg, own_values(agg, params))
     return Cost(spec, own_values(spec, params), step)

@@ -585,7 +585,7 @@ def _run(left, right, method: str, cost: str, ndisp: int | None, options: Mappin
         disp = spec.match(left, right, cost=bound, ndisp=ndisp, **own)
     disp = _checked_result(disp, f"method {method!r}", left.shape, ndisp)
 
-    def right_view():  # the right view's map, computed on first use
+    def right_map_on_demand():  # the right view's map, computed on first use
         nonlocal right_map
         if right_map is None:  # the same method on the mirrored pair, right as reference
             mirrored = spec.match(np.fliplr(right).copy(), np.fliplr(left).copy(), cost=bound, ndisp=ndisp, **own)
@@ -597,14 +597,14 @@ def _run(left, right, method: str, cost: str, ndisp: int | None, options: Mappin
     def checked(step: str, out):  # every step's map is checked as the method's is
         return _checked_result(out, f"refinement step {step!r} (after method {method!r})", left.shape, ndisp)
 
-    state = RefineState.start(disp, left, right, bound, ndisp, right_view)
+    state = RefineState.start(disp, left, right, bound, ndisp, right_map_on_demand)
     steps = {r: _own(values, r) for r in values["refine"]}
     final = np.ascontiguousarray(run(state, list(steps), steps, check=checked), dtype=np.float32)
     conf = None
     if want_confidence:
         from .refinement import FILLED_OCCLUSION
 
-        conf = _lr_confidence(final, right_view())
+        conf = _lr_confidence(final, right_map_on_demand())
         conf[state.labels >= FILLED_OCCLUSION] *= np.float32(0.5)
     right_out = None if right_map is None else np.ascontiguousarray(right_map, np.float32)
     if dmin:

@@ -16,7 +16,17 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["Option", "MethodSpec", "CostSpec", "Cost", "OptionError", "AggregationSpec", "RefinementSpec", "Step"]
+__all__ = [
+    "Option",
+    "MethodSpec",
+    "CostSpec",
+    "Cost",
+    "OptionError",
+    "AggregationSpec",
+    "RefinementSpec",
+    "BoundAggregation",
+    "Step",
+]
 
 
 class OptionError(ValueError):
@@ -351,11 +361,15 @@ class RefinementSpec:
 
 
 @dataclasses.dataclass(frozen=True)
-class Step:
+class BoundAggregation:
     """An aggregation step with its option values bound."""
 
     spec: AggregationSpec
     params: Mapping[str, Any]
+
+
+#: The 0.3 name of :class:`BoundAggregation`.
+Step = BoundAggregation
 
 
 @dataclasses.dataclass(frozen=True)
@@ -367,7 +381,7 @@ class Cost:
 
     spec: CostSpec
     params: Mapping[str, Any]
-    aggregation: Step | None = None
+    aggregation: BoundAggregation | None = None
 
     @property
     def name(self) -> str:

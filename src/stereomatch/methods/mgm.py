@@ -174,7 +174,7 @@ def mgm_volume(left, right, *, cost, ndisp, paths, P1, P2, p1_rel, p2_rel, p2_ad
 def _match(left, right, want_right, *, cost, ndisp, paths, P1, P2, p1_rel, p2_rel, p2_adapt, p2_gamma, window,
            subpixel, memory_budget, reference):  # fmt: skip
     h, w = left.shape
-    return sg.budgeted("mgm", (h, w), ndisp, memory_needed(h, w, ndisp), memory_budget,
+    return sg.run_budgeted("mgm", (h, w), ndisp, memory_needed(h, w, ndisp), memory_budget,
                        lambda: mgm_volume(left, right, cost=cost, ndisp=ndisp, paths=paths, P1=P1, P2=P2,
                                           p1_rel=p1_rel, p2_rel=p2_rel, p2_adapt=p2_adapt, p2_gamma=p2_gamma,
                                           window=window, reference=reference),

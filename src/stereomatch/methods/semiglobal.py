@@ -15,8 +15,8 @@ from ..directions import DIRECTIONS  # the 16 paths (shared with the fill step)
 from ..spec import Option, OptionError
 
 __all__ = ["DIRECTIONS", "REFINE", "REFINE_GRIDS", "OPTIONS", "PENALTIES", "PENALTY_GRIDS", "FINE_LEVELS",
-           "penalties", "quantisation", "quantised_volume", "penalty2", "winners", "finish", "budgeted",
-           "check_penalties"]  # fmt: skip
+           "penalties", "quantisation", "quantised_volume", "penalty2", "winners", "winners_and_right_map",
+           "run_budgeted", "check_penalties"]  # fmt: skip
 
 
 #: The semi-global methods' refinement (Hirschmüller 2008; Mei et al. 2011): the left-right
@@ -187,21 +187,21 @@ def check_penalties(values, prefix) -> None:
         raise OptionError(f"{prefix}.p2_rel={r2!r}: must be >= p1_rel={r1!r}")
 
 
-def budgeted(method: str, shape, ndisp: int, need: int, memory_budget, volume, want_right: bool, subpixel: bool,
+def run_budgeted(method: str, shape, ndisp: int, need: int, memory_budget, volume, want_right: bool, subpixel: bool,
              cost=None):  # fmt: skip
     """A semi-global method's whole run: the budget check for ``need`` bytes (plus what the
     cost's aggregation step holds) before any work, then ``volume()`` (the aggregated S and its
-    scale), then :func:`finish`."""
+    scale), then :func:`winners_and_right_map`."""
     from ..memory import check_budget
 
     if cost is not None and cost.aggregation is not None:
         need += cost.aggregation.spec.memory(*shape)
     check_budget(method, shape, ndisp, need, memory_budget)
     S, _ = volume()
-    return finish(S, want_right, subpixel)
+    return winners_and_right_map(S, want_right, subpixel)
 
 
-def finish(S, want_right, subpixel):
+def winners_and_right_map(S, want_right, subpixel):
     """Left winners (sub-pixel parabola with ``subpixel``) and, with ``want_right``, the right
     map ``d_R(x) = argmin_d S(x + d, d)`` from one aggregated volume."""
     best, c_prev, c_best, c_next, right_map = winners(np.ascontiguousarray(S), want_right)

@@ -47,10 +47,10 @@ from .semiglobal import (
     PENALTY_GRIDS,
     REFINE,
     REFINE_GRIDS,
-    budgeted,
     check_penalties,
     quantisation,
     quantised_volume,
+    run_budgeted,
 )
 from .semiglobal import penalties as _penalties
 from .semiglobal import penalty2 as _penalty2
@@ -188,7 +188,7 @@ def sgm_volume(left, right, *, cost, ndisp, paths, P1, P2, p2_adapt, p2_gamma, w
                reference=False, fast=True):  # fmt: skip
     """The aggregated volume S (H, W, D) and the quantisation scale (S units per cost unit)."""
     p1, p2 = penalties(cost, P1, P2, p1_rel, p2_rel)
-    levels, fits16 = quantisation(cost, p2, paths)
+    levels, fits_uint16 = quantisation(cost, p2, paths)
     window = cost.spec.pixel_window if window is None else window
     C, scale = quantised_volume(left, right, ndisp, cost, window, levels, fast=fast)
     q1, q2 = int(round(p1 * scale)), int(round(p2 * scale))
@@ -199,7 +199,7 @@ def sgm_volume(left, right, *, cost, ndisp, paths, P1, P2, p2_adapt, p2_gamma, w
         for dx, dy in DIRECTIONS[:paths]:
             S += aggregate_path_reference(C, img, dx, dy, q1, q2, float(p2_gamma), p2_adapt)
         return S, scale
-    S = np.zeros(C.shape, np.uint16 if fits16 else np.uint32)
+    S = np.zeros(C.shape, np.uint16 if fits_uint16 else np.uint32)
     for dx, dy in DIRECTIONS[:paths]:
         if dy == 0:
             _aggregate_rows(C, S, img, dx, np.int32(q1), np.int32(q2), gamma, p2_adapt)
@@ -211,8 +211,8 @@ def sgm_volume(left, right, *, cost, ndisp, paths, P1, P2, p2_adapt, p2_gamma, w
 def _match(left, right, want_right, *, cost, ndisp, paths, P1, P2, p1_rel, p2_rel, p2_adapt, p2_gamma, window,
            subpixel, memory_budget, reference):  # fmt: skip
     h, w = left.shape
-    _, fits16 = quantisation(cost, penalties(cost, P1, P2, p1_rel, p2_rel)[1], paths)
-    return budgeted("sgm", (h, w), ndisp, memory_needed(h, w, ndisp, 2 if fits16 else 4), memory_budget,
+    _, fits_uint16 = quantisation(cost, penalties(cost, P1, P2, p1_rel, p2_rel)[1], paths)
+    return run_budgeted("sgm", (h, w), ndisp, memory_needed(h, w, ndisp, 2 if fits_uint16 else 4), memory_budget,
                     lambda: sgm_volume(left, right, cost=cost, ndisp=ndisp, paths=paths, P1=P1, P2=P2, p1_rel=p1_rel,
                                        p2_rel=p2_rel, p2_adapt=p2_adapt, p2_gamma=p2_gamma, window=window,
                                        reference=reference),
@@ -233,7 +233,7 @@ def match_sgm(left, right, **kw):
 #: SGM's own per-cost choices, over semiglobal.PENALTIES (which stay the centres of the tune
 #: grids): stereomatch.tuning on all 21 protocol scenes with the refinement steps
 #: (benchmarks/results/defaults-all.json); "*" the medians over the costs.
-_OWN = {
+_SGM_OWN_DEFAULTS = {
     "census": {"paths": 4, "p2_gamma": 8.0, "p2_rel": 2.666667, "speckle.size": 20, "median.size": 5},
     "sad": {"paths": 8, "p2_gamma": 32.0, "speckle.size": 20, "median.size": 5},
     "ncc": {"paths": 4, "p2_gamma": 8.0, "p1_rel": 0.000313, "p2_rel": 0.002344, "speckle.size": 50, "median.size": 5},
@@ -252,8 +252,8 @@ SPEC = MethodSpec(
     seconds_per_gd=12.0,
     post_defaults={"refine": REFINE},
     # P1 and P2: fractions of the cost's declared range (semiglobal.PENALTIES), paths and p2_gamma
-    # per cost (_OWN); the grids a quarter to 4x each cost's value
-    cost_defaults={c: {**v, **_OWN.get(c, {})} for c, v in PENALTIES.items()},
+    # per cost (_SGM_OWN_DEFAULTS); the grids a quarter to 4x each cost's value
+    cost_defaults={c: {**v, **_SGM_OWN_DEFAULTS.get(c, {})} for c, v in PENALTIES.items()},
     tune_space={"p2_gamma": (8.0, 16.0, 32.0), "paths": (4, 8, 16), **PENALTY_GRIDS, **REFINE_GRIDS},
     # the combinations the evaluation protocol reports (their rank in its tables)
     protocol={"census": 0, "adcensus": 2, "+cbca-census": 4, "sad": 9, "ncc": 10},
