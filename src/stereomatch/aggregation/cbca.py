@@ -34,9 +34,9 @@ __all__ = ["arms", "arms_reference", "aggregate_slice", "aggregate_reference", "
 
 
 @numba.njit(cache=True, parallel=True, nogil=True)
-def _column_sums(a, out):  # pragma: no cover - compiled
-    """out[y, x] = sum of a[:y, x] (float64), bands of 64 columns in parallel, rows in order."""
-    h, w = a.shape
+def _column_sums(values, out):  # pragma: no cover - compiled
+    """out[y, x] = sum of values[:y, x] (float64), bands of 64 columns in parallel, rows in order."""
+    h, w = values.shape
     nb = (w + 63) // 64
     for b in numba.prange(nb):
         x0, x1 = b * 64, min(w, b * 64 + 64)
@@ -44,11 +44,13 @@ def _column_sums(a, out):  # pragma: no cover - compiled
             out[0, x] = 0.0
         for y in range(h):
             for x in range(x0, x1):
-                out[y + 1, x] = out[y, x] + a[y, x]
+                out[y + 1, x] = out[y, x] + values[y, x]
 
 
 @numba.njit(cache=True, parallel=True, nogil=True)
-def _aggregate(c, al, ar, d, vertical_first, first, count, pre, pren, out):  # pragma: no cover - compiled
+def _aggregate(
+    c, al, ar, d, vertical_first, segment_sums, count, sum_prefix, count_prefix, out
+):  # pragma: no cover - compiled
     h, w = c.shape
     # pass 1: each pixel q's own segment (horizontal, or vertical with vertical_first)
     if not vertical_first:
@@ -60,33 +62,35 @@ def _aggregate(c, al, ar, d, vertical_first, first, count, pre, pren, out):  # p
                 xr = max(x - d, 0)
                 lo = min(al[0, y, x], ar[0, y, xr])
                 hi = min(al[1, y, x], ar[1, y, xr])
-                first[y, x] = row[x + hi + 1] - row[x - lo]
+                segment_sums[y, x] = row[x + hi + 1] - row[x - lo]
                 count[y, x] = lo + hi + 1
     else:
-        _column_sums(c, pre)
+        _column_sums(c, sum_prefix)
         for y in numba.prange(h):
             for x in range(w):
                 xr = max(x - d, 0)
                 lo = min(al[2, y, x], ar[2, y, xr])
                 hi = min(al[3, y, x], ar[3, y, xr])
-                first[y, x] = pre[y + hi + 1, x] - pre[y - lo, x]
+                segment_sums[y, x] = sum_prefix[y + hi + 1, x] - sum_prefix[y - lo, x]
                 count[y, x] = lo + hi + 1
     # pass 2: the sums of pass 1 over p's segment in the other direction, then the mean
     if not vertical_first:
-        _column_sums(first, pre)
-        _column_sums(count, pren)
+        _column_sums(segment_sums, sum_prefix)
+        _column_sums(count, count_prefix)
         for y in numba.prange(h):
             for x in range(w):
                 xr = max(x - d, 0)
                 lo = min(al[2, y, x], ar[2, y, xr])
                 hi = min(al[3, y, x], ar[3, y, xr])
-                out[y, x] = (pre[y + hi + 1, x] - pre[y - lo, x]) / (pren[y + hi + 1, x] - pren[y - lo, x])
+                out[y, x] = (sum_prefix[y + hi + 1, x] - sum_prefix[y - lo, x]) / (
+                    count_prefix[y + hi + 1, x] - count_prefix[y - lo, x]
+                )
     else:
         for y in numba.prange(h):
             pre1 = np.zeros(w + 1, np.float64)
             pren1 = np.zeros(w + 1, np.int64)
             for x in range(w):
-                pre1[x + 1] = pre1[x] + first[y, x]
+                pre1[x + 1] = pre1[x] + segment_sums[y, x]
                 pren1[x + 1] = pren1[x] + count[y, x]
             for x in range(w):
                 xr = max(x - d, 0)
@@ -100,10 +104,10 @@ class _Workspace:
     per slice cost more in page faults than the sums themselves)."""
 
     def __init__(self, h: int, w: int):
-        self.first = np.empty((h, w), np.float64)
+        self.segment_sums = np.empty((h, w), np.float64)
         self.count = np.empty((h, w), np.int32)
-        self.pre = np.empty((h + 1, w), np.float64)
-        self.pren = np.empty((h + 1, w), np.float64)
+        self.sum_prefix = np.empty((h + 1, w), np.float64)
+        self.count_prefix = np.empty((h + 1, w), np.float64)
         self.out = (np.empty((h, w), np.float32), np.empty((h, w), np.float32))
 
 
@@ -115,7 +119,18 @@ def aggregate_slice(c, arms_left, arms_right, d: int, iterations: int = 1, work:
     cur = np.ascontiguousarray(c, np.float32)
     for i in range(iterations):
         out = work.out[i % 2]
-        _aggregate(cur, arms_left, arms_right, int(d), i % 2 == 1, work.first, work.count, work.pre, work.pren, out)
+        _aggregate(
+            cur,
+            arms_left,
+            arms_right,
+            int(d),
+            i % 2 == 1,
+            work.segment_sums,
+            work.count,
+            work.sum_prefix,
+            work.count_prefix,
+            out,
+        )
         cur = out
     return cur
 
