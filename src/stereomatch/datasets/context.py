@@ -117,10 +117,11 @@ class FetchContext:
 
     def explain(self, message: str) -> str:
         """``message`` with every path of this fetch that no longer exists replaced by its URL."""
+        removed = False
         for path, url in sorted(self.sources.items(), key=lambda kv: -len(kv[0])):
             if path in message and not Path(path).exists():
-                message = message.replace(path, f"{url} (a download, removed from the cache)")
-        return message
+                message, removed = message.replace(path, url), True
+        return message + (" (the download is removed from the cache)" if removed else "")
 
     def _expected(self, url: str, single: bool) -> str | None:
         if self.opts.sha256 and single:
@@ -182,7 +183,7 @@ class FetchContext:
         shutil.rmtree(scratch, ignore_errors=True)
         url = self.sources.get(str(archive))
         if url:
-            self.sources[str(scratch)] = f"{url} (unpacked)"
+            self.sources[str(scratch)] = f"{url}!"  # a member of the archive: <url>!<member>
         wanted = set(names)
         safe_extract(archive, scratch, members=lambda n: Path(n).name in wanted and where(n))
         return scratch
