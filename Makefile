@@ -5,7 +5,7 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 CORES ?= 2
 
-.PHONY: setup run test lint bench bench-peers bench-pipeline bench-bp bench-strongest bench-protocol bench-paper test-slurm lock clean docs package
+.PHONY: setup run report test lint bench bench-peers bench-pipeline bench-bp bench-strongest bench-protocol bench-paper test-slurm lock clean docs package
 
 setup: $(VENV)/.installed
 
@@ -17,6 +17,10 @@ $(VENV)/.installed: environment.lock pyproject.toml
 
 run: setup
 	$(BIN)/snakemake --cores $(CORES)
+
+# The run's HTML report (results/report.html: Table 3, the scorecard, the protocol, the figures).
+report: setup
+	$(BIN)/snakemake --cores $(CORES) results/report.html
 
 test: setup
 	PATH="$(abspath $(BIN)):$$PATH" $(BIN)/python -m pytest

@@ -77,7 +77,8 @@ LAYERS = [
     {"costs", "aggregation", "datasets", "preprocess"},  # 1: ingredients
     {"methods", "refinement"},  # 2: the steps
     {"registry"},  # 3
-    {"timing", "tuning", "protocol", "evidence", "pipeline_config", "plan", "tables", "figures", "listing"},  # 4
+    {"timing", "tuning", "protocol", "evidence", "pipeline_config", "plan", "tables", "figures", "listing",
+     "report"},  # 4
     {"cli", "__main__", ""},  # 5: the interfaces ("" is the package itself)
 ]  # fmt: skip
 #: Packages of one layer that must not import each other.

@@ -269,6 +269,55 @@ def test_html_report(tiny_run):
     assert len(html) > 100_000 and "table3" in html and "claims" in html and "reproduction" in html
 
 
+#: What the probe in the page reports: the results block's place on the first screen, and
+#: every image decoded. Run by a real browser after the page has loaded (--dump-dom).
+PROBE = """<script>
+window.addEventListener("load", () => {
+  const view = window.innerHeight, seen = (el) => {
+    const r = el.getBoundingClientRect(), st = getComputedStyle(el);
+    return r.top >= 0 && r.top < view && r.height > 0 && st.display !== "none" && st.visibility !== "hidden";
+  };
+  const results = document.getElementById("results");
+  const table = results.querySelector("table");
+  const out = {first_section: document.querySelector("main > section").id, height: view,
+               heading: seen(document.getElementById("table3")), table: seen(table),
+               table_text: table.innerText.slice(0, 400),
+               images: [...document.images].length,
+               broken: [...document.images].filter((i) => !(i.complete && i.naturalWidth > 0)).length};
+  const pre = document.createElement("pre"); pre.id = "probe"; pre.textContent = JSON.stringify(out);
+  document.body.appendChild(pre);
+});
+</script>"""
+
+
+def test_report_opens_on_the_results_in_a_browser(tiny_run, tmp_path):
+    """results/report.html (part of every run) rendered by headless Chromium: Table 3 is on the
+    first screen, before any click, and every figure decodes."""
+    wd, _ = tiny_run
+    page = (wd / "results/report.html").read_text()
+    assert page.index("id='results'") < page.index("<section>") and "<script" not in page  # static, results first
+    chromium = shutil.which("chromium") or shutil.which("chromium-browser")
+    if chromium is None:
+        if os.environ.get("CI"):
+            raise AssertionError("CI must install chromium (.ci/run does: apt-get install chromium)")
+        pytest.skip("no chromium on this machine (apt-get install chromium)")
+    probe = tmp_path / "report.html"
+    probe.write_text(page.replace("</body>", PROBE + "</body>"))
+    flags = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+             "--disable-background-networking", "--disable-component-update", "--disable-sync",
+             f"--user-data-dir={tmp_path / 'profile'}", "--window-size=1280,800"]  # fmt: skip
+    p = subprocess.run([chromium, *flags, "--dump-dom", probe.as_uri()], capture_output=True, text=True, timeout=120)
+    m = re.search(r'<pre id="probe">(.*?)</pre>', p.stdout, re.S)
+    assert m, p.stderr[-2000:]
+    import html
+
+    seen = json.loads(html.unescape(m.group(1)))
+    assert seen["first_section"] == "results" and seen["heading"] and seen["table"], seen
+    assert "BMDP" in seen["table_text"] and "paper" in seen["table_text"], seen
+    n_png = len(list((wd / "results/figures").rglob("*.png")))
+    assert seen["images"] == n_png and seen["broken"] == 0, (seen, n_png)
+
+
 def test_target_per_method_runs_only_that_method(tiny_run):
     _, before = tiny_run
     assert before["match_bp"] == 9 and before["score_bp"] == 3

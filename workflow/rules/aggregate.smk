@@ -294,3 +294,39 @@ rule plot_paper_figure:
         ),
     shell:
         worker_shell("plot_paper_figure")
+
+
+rule make_report:
+    input:
+        scores="results/tables/scores.csv",
+        table3="results/tables/table3.md",
+        reproduction="results/reproduction.md",
+        claims="results/claims.md",
+        table1="results/tables/table1.md",
+        table2="results/tables/table2.csv",
+        protocol=protocol_table,
+        key_figures=[
+            "results/figures/accuracy_per_image.png",
+            "results/figures/runtime_vs_accuracy.png",
+            "results/figures/corr_heatmap.png",
+            "results/figures/accuracy_by_category.png",
+        ],
+        paper_figures=lambda wildcards: [
+            "results/figures/paper/fig1_left_images.png",
+            *paper_figure_targets(),
+            "results/figures/paper/fig6_correlation_ranges.png",
+            "results/figures/paper/fig7_accuracy_per_image.png",
+        ],
+        grids=lambda wildcards: grid_targets(),
+    output:
+        html="results/report.html",
+    log:
+        "logs/make_report.log",
+    localrule: True
+    conda:
+        "../envs/stereomatch.yaml"
+    params:
+        values=job_params(),
+        files=job_files,
+    shell:
+        worker_shell("make_report")

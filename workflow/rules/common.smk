@@ -265,11 +265,7 @@ def final_targets():
         "results/figures/corr_heatmap.png",
         "results/figures/runtime_vs_accuracy.png",
     ]
-    grids = [
-        f"results/figures/grids/{key}/{c}.png"
-        for key in grid_scenes()
-        for c in config["costs"]
-    ]
+    grids = grid_targets()
     paper = [
         "results/figures/paper/fig1_left_images.png",
         "results/figures/paper/fig6_correlation_ranges.png",
@@ -282,8 +278,30 @@ def final_targets():
         "results/reproduction.md",
     ] + paper_figure_targets()
     return (
-        tables + figures + grids + paper + ["results/claims.md"] + middeval3_targets()
+        tables
+        + figures
+        + grids
+        + paper
+        + ["results/claims.md", "results/report.html"]
+        + middeval3_targets()
     )
+
+
+def grid_targets():
+    return [
+        f"results/figures/grids/{key}/{c}.png"
+        for key in grid_scenes()
+        for c in config["costs"]
+    ]
+
+
+#: The held-out protocol's shipped tables (make docs writes them from protocol.json).
+PROTOCOL_TABLE = Path(workflow.basedir) / "benchmarks" / "results" / "protocol.md"
+
+
+def protocol_table(wildcards):
+    """The protocol's tables for the report, where this checkout has them."""
+    return [str(PROTOCOL_TABLE)] if PROTOCOL_TABLE.exists() else []
 
 
 # Scene id -> key (unique when middeval3_export is on: pipeline_config checks it).
