@@ -33,13 +33,13 @@ def test_match_result_is_match_with_validity_right_map_and_confidence():
     assert plain.right is None and plain.confidence is None and (plain.validity == 0).all()
 
 
-def test_confidence_is_the_left_right_agreement():
+def test_left_right_agreement_by_hand():
     d = np.full((3, 12), 2.0, np.float32)
     dr = np.full((3, 12), 2.0, np.float32)
     dr[1, 5] = 3.5  # left x = 7 matches right x = 5: disagreement 1.5
-    from stereomatch.registry import _lr_confidence
+    from stereomatch.confidence import lr_agreement
 
-    c = _lr_confidence(d, dr)
+    c = lr_agreement(d, dr)
     assert c[0, 7] == 1.0 and c[1, 7] == pytest.approx(np.exp(-1.5)) and (c[:, :2] == 0).all()  # x - d < 0
 
 

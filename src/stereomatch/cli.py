@@ -479,7 +479,7 @@ def _build_parser() -> argparse.ArgumentParser:
                    "2 mismatched, 3 invalid, 4-6 filled after 1-3)")  # fmt: skip
     m.add_argument("--right-map", metavar="PFM", help="also the right view's map (needs lr_check in refine, or "
                    "--confidence)")  # fmt: skip
-    m.add_argument("--confidence", metavar="PFM", help="also the left-right confidence in [0, 1]")
+    m.add_argument("--confidence", metavar="PFM", help="also the confidence in [0, 1] (left-right x peak ratio)")
     m.add_argument("--png", metavar="PNG", help="also a colour picture of the map with a colour bar in px")
     m.add_argument("--depth", metavar="PFM", help="also the depth (the calib's baseline unit; needs calib.txt)")
     m.add_argument("--ply", metavar="PLY", help="also a point cloud coloured from the left view (needs calib.txt)")

@@ -506,16 +506,22 @@ class MatchResult:
         The right view's map (``x_left = x_right + d``) where a step needed it (``lr_check``)
         or ``confidence`` was asked for.
     confidence : (H, W) ndarray of float32 or None
-        With ``confidence=True``: the left-right agreement ``exp(-|d - d_R(x - d)|)`` (1: both
-        views agree exactly; 0 where the map or its match in the right map is invalid), times
-        0.5 at pixels a step filled. A free-of-learning confidence; sparsification by it
-        (keep the most confident pixels) is the intended use.
+        With ``confidence=True``: :func:`stereomatch.confidence.combined`, the product of the
+        left-right agreement ``exp(-|d - d_R(x - d)|)`` and the peak ratio of the cost at the
+        chosen disparity (its slices aggregated over :data:`AMBIGUITY_WINDOW`, or the cost's
+        own aggregation), times 0.5 at pixels a step filled; in [0, 1]. Free of learning;
+        sparsification by it (keep the most confident pixels) is the intended use
+        (:func:`stereomatch.confidence.sparsification`; its AUCs: benchmarks/results/protocol.md).
+    confidence_parts : dict of str to (H, W) ndarray of float32, or None
+        With ``confidence=True``: its two factors, ``"lr"`` and ``"pkrn"``, before the halving
+        (``"lr"`` only, and the confidence that alone, for a method's own built-in cost).
     """
 
     disparity: np.ndarray
     validity: np.ndarray
     right: np.ndarray | None = None
     confidence: np.ndarray | None = None
+    confidence_parts: dict[str, np.ndarray] | None = None
 
 
 def match_result(left: np.ndarray, right: np.ndarray, *, method: str, cost: str, ndisp: int | None = None,
@@ -547,18 +553,29 @@ def match_result(left: np.ndarray, right: np.ndarray, *, method: str, cost: str,
     disp, labels = out.disparity.copy(), out.validity.copy()
     disp[nodata], labels[nodata] = np.nan, INVALID_INPUT
     conf = None if out.confidence is None else np.where(nodata, np.float32(0), out.confidence)
-    return MatchResult(disp, labels, out.right, conf)
+    parts = None if out.confidence_parts is None else {
+        k: np.where(nodata, np.float32(0), v) for k, v in out.confidence_parts.items()}  # fmt: skip
+    return MatchResult(disp, labels, out.right, conf, parts)
 
 
-def _lr_confidence(disp: np.ndarray, right_map: np.ndarray) -> np.ndarray:
-    h, w = disp.shape
-    xs = np.broadcast_to(np.arange(w), (h, w))
-    xr = np.rint(xs - np.nan_to_num(disp, nan=0.0)).astype(np.int64)
-    inside = (xr >= 0) & (xr < w) & np.isfinite(disp)
-    dr = right_map[np.arange(h)[:, None], np.clip(xr, 0, w - 1)]
-    with np.errstate(invalid="ignore"):
-        conf = np.exp(-np.abs(disp - dr))
-    return np.where(inside & np.isfinite(conf), conf, 0.0).astype(np.float32)
+#: The window (px) the cost slices are averaged over for the peak ratio of a confidence, where
+#: the cost has no aggregation of its own (a pixelwise cost's curve is too noisy to rank).
+AMBIGUITY_WINDOW = 5
+
+
+def _confidence(final, labels, left, right, bound, ndisp, right_map):
+    from .confidence import combined, lr_agreement, peak_ratio
+    from .refinement import FILLED_OCCLUSION
+
+    lr = lr_agreement(final, right_map)
+    parts = {"lr": lr}
+    conf = lr.copy()
+    if bound.spec.slices is not None:  # a method's own built-in cost has no slices to rank
+        window = 1 if bound.aggregation is not None else max(AMBIGUITY_WINDOW, bound.spec.min_window) | 1
+        parts["pkrn"] = peak_ratio(bound.slices(left, right, ndisp, windows=(window,)), final, float(bound.range[0]))
+        conf = combined(lr, parts["pkrn"])
+    conf[labels >= FILLED_OCCLUSION] *= np.float32(0.5)
+    return conf, parts
 
 
 def _run(left, right, method: str, cost: str, ndisp: int | None, options: Mapping[str, Any],
@@ -600,14 +617,11 @@ def _run(left, right, method: str, cost: str, ndisp: int | None, options: Mappin
     state = RefineState.start(disp, left, right, bound, ndisp, right_map_on_demand)
     steps = {r: _own(values, r) for r in values["refine"]}
     final = np.ascontiguousarray(run(state, list(steps), steps, check=checked), dtype=np.float32)
-    conf = None
+    conf = parts = None
     if want_confidence:
-        from .refinement import FILLED_OCCLUSION
-
-        conf = _lr_confidence(final, right_map_on_demand())
-        conf[state.labels >= FILLED_OCCLUSION] *= np.float32(0.5)
+        conf, parts = _confidence(final, state.labels, left, right, bound, ndisp, right_map_on_demand())
     right_out = None if right_map is None else np.ascontiguousarray(right_map, np.float32)
     if dmin:
         final = final + np.float32(dmin)
         right_out = None if right_out is None else _unshift_right_map(right_out, dmin)
-    return MatchResult(final, state.labels.copy(), right_out, conf)
+    return MatchResult(final, state.labels.copy(), right_out, conf, parts)
