@@ -5,7 +5,7 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 CORES ?= 2
 
-.PHONY: setup run report test lint bench bench-peers bench-pipeline bench-bp bench-strongest bench-protocol bench-paper test-slurm lock clean docs package
+.PHONY: setup run report test lint bench bench-peers bench-pipeline bench-bp bench-strongest bench-protocol bench-confidence bench-paper test-slurm lock clean docs package
 
 setup: $(VENV)/.installed
 
@@ -37,6 +37,10 @@ bench: setup
 # The held-out comparison with CNES Pandora and OpenCV: the evaluation protocol (bench_protocol.py).
 bench-peers: setup
 	$(BIN)/python benchmarks/bench_protocol.py
+
+# The confidence measures' sparsification AUCs on the protocol's test sides (confidence.json).
+bench-confidence: setup
+	$(BIN)/python benchmarks/bench_confidence.py
 
 # The pipeline on ../shared/data/middlebury-q (or SCENES=DIR): wall, matcher seconds, efficiency;
 # COPIES=3 runs each scene three times under three names (15 Q scenes, 270 maps).

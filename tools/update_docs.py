@@ -9,9 +9,10 @@ Each generated block sits between ``<!-- NAME:begin -->`` and ``<!-- NAME:end --
 * ``scorecard`` in docs/reproduction.md — that scorecard, whole.
 
 and two files are written whole: benchmarks/results/protocol.md (every split's results, from
-protocol.json) and benchmarks/results/protocol-forest.png with the rows it plots in
-protocol-forest.json. ``python tools/update_docs.py --check`` (tests/test_docs.py) exits 1 naming
-every file whose generated part differs from its source.
+protocol.json, and the confidence measures' sparsification AUCs from confidence.json) and
+benchmarks/results/protocol-forest.png with the rows it plots in protocol-forest.json.
+``python tools/update_docs.py --check`` (tests/test_docs.py) exits 1 naming every file whose
+generated part differs from its source.
 """
 
 from __future__ import annotations
@@ -21,12 +22,15 @@ import re
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from stereomatch.registry import protocol_combinations
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
 PROTOCOL = RESULTS / "protocol.json"
 SCORECARD = RESULTS / "paper-real" / "reproduction.md"
+CONFIDENCE = RESULTS / "confidence.json"
 
 #: The peers every comparison is made against, most demanding first.
 PEERS = ("pandora-full", "pandora-census5-sgm", "opencv_sgbm")
@@ -81,6 +85,49 @@ def protocol_markdown(result: dict) -> str:
         lines.append("Chosen on the tune side: " + "; ".join(f"{k} {v}" for k, v in split["chosen"].items()) + ".")
         lines.append("")
     return "\n".join(lines).rstrip() + "\n"
+
+
+MEASURE_NAMES = {"lr": "left-right", "pkrn": "peak ratio", "combined": "product (the default)"}
+
+
+def confidence_markdown(conf: dict) -> str:
+    """The sparsification section of protocol.md, from benchmarks/results/confidence.json."""
+    from stereomatch import evidence, protocol
+
+    dens = conf["densities"]
+    at = {f"{int(round(100 * q))} %": dens.index(q) for q in (0.5, 0.75, 0.9, 1.0)}
+    lines = ["## Confidence: sparsification on the test sides", "",
+             "Measured by `benchmarks/bench_confidence.py`: each combination at its tune-side values, every pixel "
+             "with ground truth ranked by a confidence measure (none has a parameter), the most confident kept "
+             "first. AUC: the area under the non-occluded bad-2 (%) of the kept pixels over the kept share from "
+             "5 % to 100 % (lower is better; the oracle ranks by the true error, so no measure can go below it). "
+             "Columns at a share: the bad-2 of the most confident pixels kept at that share, mean over the test "
+             "scenes. Δ vs left-right: the mean paired difference of AUC with its 95 % bootstrap interval, "
+             "resampling scene families.", ""]  # fmt: skip
+    for split in conf["splits"]:
+        recs = split["records"]
+        lines += [f"### {split['name']} ({len(split['test'])} test scenes)", "",
+                  "| method-cost | confidence | bad-2 AUC | oracle AUC | " + " | ".join(f"bad-2 kept {k}" for k in at)
+                  + " | avgerr AUC (px) | Δ AUC vs left-right [95 %] |",
+                  "|---|---|---|---|" + "---|" * len(at) + "---|---|"]  # fmt: skip
+        for label in dict.fromkeys(r["label"] for r in recs):
+            rows = [r for r in recs if r["label"] == label]
+            families = [protocol.family(r["scene"].split("/", 1)[-1]) for r in rows]
+            for m in conf["measures"]:
+                auc = [r[m]["bad2"]["auc"] for r in rows]
+                cells = [f"{np.mean([r[m]['bad2']['curve'][i] for r in rows]):.2f}" for i in at.values()]
+                if m == "lr":
+                    delta = "—"
+                else:
+                    d = [a - r["lr"]["bad2"]["auc"] for a, r in zip(auc, rows)]
+                    lo, hi = evidence.cluster_interval(d, families)
+                    delta = f"{np.mean(d):+.2f} [{lo:+.2f}, {hi:+.2f}]"
+                oracle = np.mean([r[m]["bad2"]["oracle_auc"] for r in rows])
+                avg = np.mean([r[m]["avgerr"]["auc"] for r in rows])
+                lines.append(f"| {label} | {MEASURE_NAMES[m]} | {np.mean(auc):.2f} | {oracle:.2f} | "
+                             + " | ".join(cells) + f" | {avg:.3f} | {delta} |")  # fmt: skip
+        lines.append("")
+    return "\n".join(lines)
 
 
 def forest_rows(result: dict) -> list[dict]:
@@ -212,7 +259,10 @@ def rendered() -> dict[Path, str | bytes]:
         out[path] = text
     if PROTOCOL.exists():
         result = json.loads(PROTOCOL.read_text())
-        out[RESULTS / "protocol.md"] = protocol_markdown(result)
+        text = protocol_markdown(result)
+        if CONFIDENCE.exists():
+            text += "\n" + confidence_markdown(json.loads(CONFIDENCE.read_text()))
+        out[RESULTS / "protocol.md"] = text
         out[RESULTS / "protocol-forest.json"] = json.dumps(forest_rows(result), indent=1) + "\n"
     return out
 
