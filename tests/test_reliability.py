@@ -170,10 +170,13 @@ def test_ground_truth_with_wrong_byte_order_is_refused(scene, tmp_path, capsys):
     assert rc == 2 and "disp0.pfm" in _err_line(capsys)
 
 
-def test_negative_ground_truth_is_refused(tmp_path):
-    io.write_pfm(tmp_path / "gt.pfm", np.full((4, 8), -1.0))
-    with pytest.raises(ValueError, match="outside"):
-        io.read_ground_truth(tmp_path / "gt.pfm")
+def test_ground_truth_beyond_the_width_is_refused_negative_disparities_are_not(tmp_path):
+    io.write_pfm(tmp_path / "gt.pfm", np.full((4, 8), -1.0))  # an offset or verged rig's disparities
+    assert (io.read_ground_truth(tmp_path / "gt.pfm") == -1).all()
+    for bad in (-9.0, 9.0):
+        io.write_pfm(tmp_path / "gt.pfm", np.full((4, 8), bad))
+        with pytest.raises(ValueError, match=r"outside \[-width, width\] \(width 8\)"):
+            io.read_ground_truth(tmp_path / "gt.pfm")
 
 
 def test_gray_left_with_rgb_right_is_accepted(scene):

@@ -462,6 +462,44 @@ def test_edited_local_scene_reruns_its_jobs(tmp_path_factory):
     assert counts["fetch_scene"] == 1 and counts["match_bm"] == 1 and counts["score_bm"] == 1
 
 
+def test_disparity_range_in_the_config_matches_negative_disparities(tmp_path_factory):
+    """A scene whose disparities are -5 .. 2 (a generated pair, its right view moved 5 px):
+    with ``disparity_range`` the workflow finds them, as it finds the unmoved pair's 0 .. 7."""
+    wd = make_workdir(tmp_path_factory, "range")
+    from stereomatch import datasets, io
+
+    src = wd / "my_scenes"
+    datasets.fetch("synthetic", "slanted", src / "plain", width=64, height=40, ndisp=8)
+    right = io.read_image(src / "plain" / "im1.png")
+    right[:, -5:] = right[:, -6:-5]  # the last columns repeat, as the search's own shift repeats them
+    io.write_png(src / "plain" / "im1.png", right)
+    shutil.copytree(src / "plain", src / "moved")
+    io.write_png(src / "moved" / "im1.png", np.concatenate([np.repeat(right[:, :1], 5, axis=1), right[:, :-5]], 1))
+    gt = io.read_pfm(src / "plain" / "disp0.pfm")
+    io.write_pfm(src / "moved" / "disp0.pfm", gt - 5)  # inf (unknown) stays inf
+    cfg = {
+        "scenes": [{"dataset": "local", "scene": "plain"}, {"dataset": "local", "scene": "moved",
+                                                             "disparity_range": [-5, 2]}],
+        "methods": ["bm"],
+        "costs": ["sad"],
+        "download": {"base_urls": {"local": str(src)}},
+    }  # fmt: skip
+    run_smk(wd, config=cfg)
+    scores = pd.read_csv(wd / "results/tables/scores.csv").set_index("scene")
+    assert scores.loc["moved", "ndisp"] == 8
+    plain = io.read_pfm(wd / "results/disparity/local/plain/bm-sad.pfm")
+    moved = io.read_pfm(wd / "results/disparity/local/moved/bm-sad.pfm")
+    assert moved.min() < 0 <= plain.min()
+    np.testing.assert_array_equal(moved, plain - 5)  # the same search, 5 px lower
+    assert scores.loc["moved", "bad2_nonocc"] == scores.loc["plain", "bad2_nonocc"]
+    bad = dict(cfg, scenes=[{"dataset": "local", "scene": "moved", "disparity_range": [2, -5]}])
+    p = run_smk(wd, "-n", config=bad, check=False)
+    assert p.returncode and "disparity_range: dmin 2 is above dmax -5" in p.stdout + p.stderr
+    both = dict(cfg, scenes=[{"dataset": "local", "scene": "moved", "disparity_range": [-5, 2], "ndisp": 8}])
+    p = run_smk(wd, "-n", config=both, check=False)
+    assert p.returncode and "give ndisp or disparity_range, not both" in p.stdout + p.stderr
+
+
 def test_truncated_result_is_caught_when_scored(tiny_run):
     wd, _ = tiny_run
     pfm = wd / "results/disparity/synthetic/occlusion/bm-sad.pfm"

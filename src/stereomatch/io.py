@@ -500,7 +500,7 @@ def read_ground_truth(path: PathLike) -> np.ndarray:
     ------
     ValueError
         Not a one-channel PFM, NaN or ``-inf`` values, subnormal values, or finite values
-        outside [0, W]. A
+        outside [-W, W] (negative disparities are those of offset or verged rigs). A
         PFM whose header states the wrong byte order decodes to such values, and scoring
         against it would be silently wrong, so it is refused here.
     """
@@ -519,10 +519,10 @@ def read_ground_truth(path: PathLike) -> np.ndarray:
         raise ValueError(
             f"{path}: ground truth has {tiny} subnormal values (below 1.2e-38 px); wrong byte order in the header?"
         )
-    if finite.size and (finite.min() < 0 or finite.max() > gt.shape[1]):
+    if finite.size and (finite.min() < -gt.shape[1] or finite.max() > gt.shape[1]):
         raise ValueError(
             f"{path}: ground-truth disparities span [{finite.min():.4g}, {finite.max():.4g}], "
-            f"outside [0, width={gt.shape[1]}]; wrong byte order in the header?"
+            f"outside [-width, width] (width {gt.shape[1]}); wrong byte order in the header?"
         )
     return gt
 
@@ -565,7 +565,8 @@ def read_preprocessed(path: PathLike) -> dict[str, np.ndarray]:
     -------
     dict
         ``left``, ``right``: (H, W) float64; ``gt``: (H, W) float32 with inf unknown;
-        ``nonocc``: (H, W) bool; ``ndisp``: int; ``scale``: float; plus any extra keys.
+        ``nonocc``: (H, W) bool; ``ndisp``: int; ``dmin``: int (the search range is dmin ..
+        dmin + ndisp - 1; 0 where the bundle has none); ``scale``: float; plus any extra keys.
     """
     path = check_readable(path)
     try:
@@ -577,6 +578,7 @@ def read_preprocessed(path: PathLike) -> dict[str, np.ndarray]:
     if missing:
         raise ValueError(f"{path}: preprocessed scene lacks {missing}")
     out["ndisp"] = int(out["ndisp"])
+    out["dmin"] = int(out.get("dmin", 0))  # bundles written before search ranges: 0 .. ndisp - 1
     out["scale"] = float(out["scale"])
     for k in ("left", "right"):
         out[k] = out[k].astype(np.float64, copy=False)

@@ -201,6 +201,11 @@ def working_size(entry: Mapping, cfg: Mapping, exact: bool = False) -> tuple[int
         h, w, nd = DATASETS[ds].nominal(entry)
     else:
         h, w, nd = DATASETS[ds].NOMINAL
+    if entry.get("disparity_range") is not None:
+        from .preprocess import scale_range
+
+        lo, hi = scale_range(entry["disparity_range"], s)
+        return max(1, round(h * s)), max(1, round(w * s)), hi - lo + 1
     nd = entry.get("ndisp", nd)
     return max(1, round(h * s)), max(1, round(w * s)), scale_ndisp(nd, s)
 
@@ -236,6 +241,24 @@ def _check_options(cfg: Mapping, scenes: Mapping, errors: list) -> None:
                             prefix=f"options.{m} (scene {key})")  # fmt: skip
     if not combinations(cfg):
         errors.append(_line("methods", None, f"no method runs with these costs {cfg['costs']}"))
+
+
+def _check_ranges(cfg: Mapping, scenes: Mapping, errors: list) -> None:
+    """A scene's search range: ``ndisp`` or ``disparity_range`` (dmin <= dmax), not both."""
+    bad = []
+    for key, entry in scenes.items():
+        rng = entry.get("disparity_range")
+        if rng is None:
+            continue
+        if "ndisp" in entry:
+            errors.append(_line(f"scenes ({key}).disparity_range", None, "give ndisp or disparity_range, not both"))
+        elif rng[0] > rng[1]:
+            errors.append(_line(f"scenes ({key}).disparity_range", None, f"dmin {rng[0]} is above dmax {rng[1]}"))
+        else:
+            continue
+        bad.append(key)
+    for key in bad:  # the other checks skip it (its range is unknown); the errors stop the run
+        del scenes[key]
 
 
 def _check_sizes(cfg: Mapping, scenes: Mapping, errors: list) -> None:
@@ -358,7 +381,7 @@ def check(cfg, schema_path: str | Path) -> dict[str, dict]:
         raise ValueError(f"invalid config ({len(errors)} problem{'s' * (len(errors) > 1)}):\n" + "\n".join(errors))
     _fill_defaults(cfg, schema)
     scenes = _scenes(cfg)
-    for step in (_check_sources, _check_options, _check_sizes, _check_figures, _check_export):
+    for step in (_check_ranges, _check_sources, _check_options, _check_sizes, _check_figures, _check_export):
         step(cfg, scenes, errors)
     if len(errors) == 1:
         raise ValueError(errors[0])

@@ -19,6 +19,7 @@ __all__ = [
     "resize_disparity",
     "resize_mask",
     "scale_ndisp",
+    "scale_range",
     "preprocess_pair",
     "preprocess_scene",
     "preprocess_folder",
@@ -44,7 +45,7 @@ def to_gray(rgb: np.ndarray) -> np.ndarray:
 
     Examples
     --------
-    >>> to_gray(np.full((2, 2, 3), 255, np.uint8))[0, 0]
+    >>> float(to_gray(np.full((2, 2, 3), 255, np.uint8))[0, 0])
     255.0
     """
     img = np.asarray(rgb)
@@ -160,12 +161,30 @@ def scale_ndisp(ndisp: int, scale: float) -> int:
     return max(1, int(math.ceil(int(ndisp) * _check_scale(scale) - 1e-9)))
 
 
+def scale_range(disparity_range, scale: float) -> tuple[int, int]:
+    """A full-size search range ``(dmin, dmax)`` (px, integers, negative allowed) at ``scale``:
+    ``(floor(dmin * scale), ceil(dmax * scale))``, so the scaled range still holds every
+    scaled disparity of the full one.
+
+    Examples
+    --------
+    >>> scale_range((-10, 53), 0.25)
+    (-3, 14)
+    """
+    lo, hi = disparity_range
+    if any(isinstance(v, bool) or not isinstance(v, (int, np.integer)) for v in (lo, hi)) or lo > hi:
+        raise ValueError(f"disparity_range must be two integers dmin <= dmax, got {list(disparity_range)!r}")
+    s = _check_scale(scale)
+    return int(math.floor(lo * s + 1e-9)), int(math.ceil(hi * s - 1e-9))
+
+
 def preprocess_pair(left_rgb: np.ndarray, right_rgb: np.ndarray, scale: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
     """The two views as the matchers get them: gray, resized by ``scale``, float64 in [0, 255]."""
     return resize_image(to_gray(left_rgb), scale), resize_image(to_gray(right_rgb), scale)
 
 
-def preprocess_scene(left_rgb, right_rgb, gt, nonocc, ndisp: int, scale: float = 1.0) -> dict:
+def preprocess_scene(left_rgb, right_rgb, gt, nonocc, ndisp: int | None, scale: float = 1.0,
+                     disparity_range: tuple[int, int] | None = None) -> dict:  # fmt: skip
     """Run the paper's preprocessing on one scene.
 
     Parameters
@@ -176,14 +195,17 @@ def preprocess_scene(left_rgb, right_rgb, gt, nonocc, ndisp: int, scale: float =
     nonocc : (H, W) ndarray of bool or None
         True on non-occluded pixels; None means "all known-GT pixels" (mask unknown).
     ndisp : int
-        Search range at full size.
+        Search range at full size (0 .. ndisp - 1); ignored with ``disparity_range``.
     scale : float
         Resize factor, > 0.
+    disparity_range : (int, int), optional
+        Full-size search range ``(dmin, dmax)``, negative values allowed (:func:`scale_range`).
 
     Returns
     -------
     dict with left, right ((h, w) float64), gt ((h, w) float32), nonocc ((h, w) bool), ndisp
-    (int), scale (float) — the keys of :func:`stereomatch.io.write_preprocessed` — and
+    (int), scale (float) — the keys of :func:`stereomatch.io.write_preprocessed` — dmin (int:
+    the working range is dmin .. dmin + ndisp - 1; 0 without ``disparity_range``) and
     has_nonocc_mask (bool: False when ``nonocc`` was derived from the known ground truth).
     """
     scale = _check_scale(scale)
@@ -198,18 +220,25 @@ def preprocess_scene(left_rgb, right_rgb, gt, nonocc, ndisp: int, scale: float =
     gt_s = resize_disparity(gt, scale)
     mask_s = resize_mask(nonocc, scale) & np.isfinite(gt_s)
     left, right = preprocess_pair(left_rgb, right_rgb, scale)
+    if disparity_range is not None:
+        dmin, dmax = scale_range(disparity_range, scale)
+        nd = dmax - dmin + 1
+    else:
+        dmin, nd = 0, scale_ndisp(ndisp, scale)
     return {
         "left": left,
         "right": right,
         "gt": gt_s,
         "nonocc": mask_s,
-        "ndisp": np.int64(scale_ndisp(ndisp, scale)),
+        "ndisp": np.int64(nd),
+        "dmin": np.int64(dmin),
         "scale": np.float64(scale),
         "has_nonocc_mask": np.bool_(has_mask),
     }
 
 
-def preprocess_folder(folder, ndisp: int | None = None, scale: float = 1.0) -> dict:
+def preprocess_folder(folder, ndisp: int | None = None, scale: float = 1.0,
+                      disparity_range: tuple[int, int] | None = None) -> dict:  # fmt: skip
     """:func:`preprocess_scene` of a scene folder (the pipeline's and the CLI's one sequence).
 
     Parameters
@@ -220,11 +249,14 @@ def preprocess_folder(folder, ndisp: int | None = None, scale: float = 1.0) -> d
         Full-size search range (default: calib.txt's); must be positive.
     scale : float
         Resize factor, > 0.
+    disparity_range : (int, int), optional
+        Full-size search range ``(dmin, dmax)`` instead of 0 .. ndisp - 1.
     """
     from .datasets.layout import check_scorable, load_scene
 
     scene = load_scene(folder)
     ndisp = scene["calib"].ndisp if ndisp is None else ndisp
-    out = preprocess_scene(scene["left"], scene["right"], scene["gt"], scene["nonocc"], ndisp, scale)
+    out = preprocess_scene(scene["left"], scene["right"], scene["gt"], scene["nonocc"], ndisp, scale,
+                           disparity_range=None if disparity_range is None else tuple(disparity_range))  # fmt: skip
     check_scorable(out["gt"], f"{folder} (ground truth at scale {scale:g})")  # resizing can lose pixels
     return out

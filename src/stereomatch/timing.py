@@ -49,7 +49,7 @@ def warm_up(method: str, cost: str, left: np.ndarray | None = None, right: np.nd
 
 
 def timed_match(
-    left: np.ndarray, right: np.ndarray, *, method: str, cost: str, ndisp: int, warm: bool = True, **options
+    left: np.ndarray, right: np.ndarray, *, method: str, cost: str, ndisp: int | None, warm: bool = True, **options
 ) -> tuple[np.ndarray, float]:
     """:func:`stereomatch.match` after :func:`warm_up`; returns the map and the call's seconds.
 
@@ -60,7 +60,7 @@ def timed_match(
         Wall time of the matching call alone (``time.perf_counter``).
     """
     if warm:
-        warm_up(method, cost, left, right, **options)
+        warm_up(method, cost, left, right, **{k: v for k, v in options.items() if k != "disparity_range"})
     t0 = time.perf_counter()
     disp = match(left, right, method=method, cost=cost, ndisp=ndisp, **options)
     return disp, time.perf_counter() - t0

@@ -83,6 +83,10 @@ def scene_ndisp(wildcards):
     return scene_entry(wildcards).get("ndisp")
 
 
+def scene_disparity_range(wildcards):
+    return scene_entry(wildcards).get("disparity_range")
+
+
 def scene_variant(wildcards):
     e = scene_entry(wildcards)
     return e.get("variant", "") if e["dataset"] == "middlebury2014" else ""

@@ -33,6 +33,7 @@ rule preprocess_scene:
         values=job_params(
             scale=scene_scale,
             ndisp=scene_ndisp,
+            disparity_range=scene_disparity_range,
         ),
     shell:
         worker_shell("preprocess_scene")

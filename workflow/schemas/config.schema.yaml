@@ -48,6 +48,12 @@ properties:
           description: Full-size disparity range (default calib.txt's ndisp).
           type: integer
           minimum: 1
+        disparity_range:
+          description: Full-size search range [dmin, dmax] in px, negative values allowed (instead of ndisp).
+          type: array
+          items: {type: integer}
+          minItems: 2
+          maxItems: 2
       required: [dataset, scene]
   scale:
     description: Global resize factor of the working resolution (the paper resized its images).

@@ -22,7 +22,10 @@ def main():
     pair = io.read_preprocessed(snakemake.input.pair)
     method, cost = snakemake.params.method, snakemake.wildcards.cost
     options = snakemake.params.options
-    disp, seconds = timed_match(pair["left"], pair["right"], method=method, cost=cost, ndisp=pair["ndisp"], **options)
+    search = dict(ndisp=pair["ndisp"])
+    if pair["dmin"]:  # a configured disparity_range: dmin .. dmin + ndisp - 1
+        search = dict(ndisp=None, disparity_range=(pair["dmin"], pair["dmin"] + pair["ndisp"] - 1))
+    disp, seconds = timed_match(pair["left"], pair["right"], method=method, cost=cost, **search, **options)
     io.write_pfm(snakemake.output.disparity, disp)
     with io.atomic_write(snakemake.output.runtime, "w") as fh:
         json.dump(
@@ -32,6 +35,7 @@ def main():
                 "seconds": seconds,
                 "shape": list(disp.shape),
                 "ndisp": pair["ndisp"],
+                "dmin": pair["dmin"],
                 "options": options,
                 "sha256": sha256_of(snakemake.output.disparity),
                 # this process's peak (a job forked from the worker: its own pages, not the client's)

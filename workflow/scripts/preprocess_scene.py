@@ -6,7 +6,12 @@ from stereomatch import io, preprocess
 
 
 def main():
-    bundle = preprocess.preprocess_folder(snakemake.input.scene, snakemake.params.ndisp, snakemake.params.scale)
+    bundle = preprocess.preprocess_folder(
+        snakemake.input.scene,
+        snakemake.params.ndisp,
+        snakemake.params.scale,
+        disparity_range=snakemake.params.disparity_range,
+    )
     io.write_preprocessed(snakemake.output.pair, **bundle)
 
 
