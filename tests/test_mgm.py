@@ -49,9 +49,29 @@ def test_recursion_against_the_definition_on_a_5x5x4_volume(rng, direction, adap
     dx, dy = direction
     want = _oracle(C, img, dx, dy, 15, 60, 16.0, adapt)
     L = np.empty(C.shape, np.int32)
-    mgm._path(C, img, L, dx, dy, *mgm.scan(dx, dy, 5, 5), np.int64(15), np.int64(60), np.float32(16.0), adapt)
+    pen = (np.int32(15), np.int32(60), np.float32(16.0), adapt)
+    mgm._path(C, img, L, np.zeros(C.shape, np.uint32), dx, dy, *mgm.scan(dx, dy, 5, 5), *pen)
     np.testing.assert_array_equal(L, want)
     np.testing.assert_array_equal(mgm.path_reference(C, img, dx, dy, 15, 60, 16.0, adapt), want)
+
+
+@pytest.mark.parametrize("direction", mgm.DIRECTIONS)
+@pytest.mark.parametrize("adapt", [False, True])
+def test_parallel_wavefront_equals_the_sequential_kernel_bit_for_bit(rng, direction, adapt):
+    C = rng.integers(0, 3000, (23, 37, 9)).astype(np.uint16)  # not square: both wavefront kinds
+    img = rng.uniform(0, 255, (23, 37)).astype(np.float32)
+    dx, dy = direction
+    args = (np.int32(90), np.int32(700), np.float32(16.0), adapt)
+    seq, par = np.empty(C.shape, np.int32), np.full(C.shape, -1, np.int32)
+    s_seq, s_par = (np.full(C.shape, 7, np.uint32) for _ in range(2))  # each adds its L to S
+    mgm._path(C, img, seq, s_seq, dx, dy, *mgm.scan(dx, dy, 23, 37), *args)
+    a, b = mgm.wavefront(dx, dy)
+    mgm._path_wavefront(C, img, par, s_par, dx, dy, a, b, *args)
+    np.testing.assert_array_equal(par, seq)
+    np.testing.assert_array_equal(s_par, s_seq)
+    np.testing.assert_array_equal(s_seq, seq + 7)
+    if (dx, dy) in ((1, 1), (-1, -1), (1, -1), (-1, 1)):
+        assert 0 in (a, b)  # the diagonal directions: a whole row or column at a time
 
 
 @pytest.mark.parametrize("paths", [4, 8])

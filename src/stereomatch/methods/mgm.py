@@ -16,8 +16,11 @@ and the map shows streaks; two predecessors spread the smoothness over a 2-D reg
 cost per pixel. Integer arithmetic throughout (the half is a floor division), so the compiled
 kernel and the numpy reference :func:`path_reference` agree exactly.
 
-Scan order: each direction is computed in an order where both predecessors come first — rows
-(or columns) one after the other, and along each in the order the in-line predecessor needs.
+Order: the predecessors of a pixel must come first. :func:`_path` walks the pixels one after
+another (rows or columns in :func:`scan` order); :func:`_path_wavefront`, which the method runs,
+takes one wavefront ``a x + b y = t`` at a time (:func:`wavefront`: a whole row for the diagonal
+directions, an anti-diagonal for the axis ones) and its pixels in parallel — the same recursion
+on the same values, so the same volume bit for bit (tests/test_mgm.py).
 Storage: C (uint16), one direction's L (int32) and S (uint32): 10 bytes per cell.
 """
 
@@ -70,50 +73,108 @@ def scan(dx: int, dy: int, h: int, w: int):
 
 @numba.njit(cache=True, inline="always")
 def _term(prev, prev_min, d, p1, p2, ndisp):  # pragma: no cover - compiled
-    v = np.int64(prev[d])
+    """One predecessor's term at d: min(L(d), L(d ± 1) + P1, min L + P2) - min L (int32)."""
+    v = prev[d]
     if d > 0 and prev[d - 1] + p1 < v:
-        v = np.int64(prev[d - 1]) + p1
+        v = prev[d - 1] + p1
     if d < ndisp - 1 and prev[d + 1] + p1 < v:
-        v = np.int64(prev[d + 1]) + p1
+        v = prev[d + 1] + p1
     if prev_min + p2 < v:
         v = prev_min + p2
     return v - prev_min
 
 
-@numba.njit(cache=True, nogil=True)
-def _path(C, img, L, dx, dy, row_major, so, si, p1, p2, gamma, adapt):  # pragma: no cover - compiled
+@numba.njit(cache=True, inline="always")
+def _pixel(C, img, L, S, mins, x, y, dx, dy, p1, p2, gamma, adapt):  # pragma: no cover - compiled
+    """L_r(y, x, :) and its minimum from the two predecessors (already computed), added to S
+    (no separate pass over the volume per direction). int32 arithmetic: every value is below
+    the int32 L holds (C < 2**16 plus terms below P2)."""
     H, W, D = C.shape
     px, py = -dy, dx
+    ax, ay, bx, by = x - dx, y - dy, x - px, y - py
+    has_a = 0 <= ax < W and 0 <= ay < H
+    has_b = 0 <= bx < W and 0 <= by < H
+    cost, out, acc = C[y, x], L[y, x], S[y, x]
+    best = np.int32(1 << 30)
+    if has_a and has_b:
+        la, lb, ma, mb = L[ay, ax], L[by, bx], mins[ay, ax], mins[by, bx]
+        qa = np.int32(sg.penalty2(p1, p2, gamma, adapt, img[y, x], img[ay, ax]))
+        qb = np.int32(sg.penalty2(p1, p2, gamma, adapt, img[y, x], img[by, bx]))
+        for d in range(D):
+            v = np.int32(cost[d]) + ((_term(la, ma, d, p1, qa, D) + _term(lb, mb, d, p1, qb, D)) >> 1)
+            out[d] = v
+            acc[d] += v
+            if v < best:
+                best = v
+    elif has_a or has_b:
+        qx, qy = (ax, ay) if has_a else (bx, by)
+        la, ma = L[qy, qx], mins[qy, qx]
+        qa = np.int32(sg.penalty2(p1, p2, gamma, adapt, img[y, x], img[qy, qx]))
+        for d in range(D):
+            v = np.int32(cost[d]) + _term(la, ma, d, p1, qa, D)
+            out[d] = v
+            acc[d] += v
+            if v < best:
+                best = v
+    else:
+        for d in range(D):
+            v = np.int32(cost[d])
+            out[d] = v
+            acc[d] += v
+            if v < best:
+                best = v
+    mins[y, x] = best
+
+
+@numba.njit(cache=True, nogil=True)
+def _path(C, img, L, S, dx, dy, row_major, so, si, p1, p2, gamma, adapt):  # pragma: no cover - compiled
+    """One direction, pixel after pixel in the :func:`scan` order (the sequential kernel)."""
+    H, W, D = C.shape
     n_out, n_in = (H, W) if row_major else (W, H)
-    mins = np.empty((H, W), np.int64)
+    mins = np.empty((H, W), np.int32)
     for a in range(n_out):
         o = a if so > 0 else n_out - 1 - a
         for b in range(n_in):
             i = b if si > 0 else n_in - 1 - b
             y, x = (o, i) if row_major else (i, o)
-            ax, ay, bx, by = x - dx, y - dy, x - px, y - py
-            has_a = 0 <= ax < W and 0 <= ay < H
-            has_b = 0 <= bx < W and 0 <= by < H
-            best = np.int64(1) << 40
-            for d in range(D):
-                c = np.int64(C[y, x, d])
-                if has_a and has_b:
-                    qa = sg.penalty2(p1, p2, gamma, adapt, img[y, x], img[ay, ax])
-                    qb = sg.penalty2(p1, p2, gamma, adapt, img[y, x], img[by, bx])
-                    t = _term(L[ay, ax], mins[ay, ax], d, p1, qa, D) + _term(L[by, bx], mins[by, bx], d, p1, qb, D)
-                    v = c + t // 2
-                elif has_a:
-                    qa = sg.penalty2(p1, p2, gamma, adapt, img[y, x], img[ay, ax])
-                    v = c + _term(L[ay, ax], mins[ay, ax], d, p1, qa, D)
-                elif has_b:
-                    qb = sg.penalty2(p1, p2, gamma, adapt, img[y, x], img[by, bx])
-                    v = c + _term(L[by, bx], mins[by, bx], d, p1, qb, D)
-                else:
-                    v = c
-                L[y, x, d] = v
-                if v < best:
-                    best = v
-            mins[y, x] = best
+            _pixel(C, img, L, S, mins, x, y, dx, dy, p1, p2, gamma, adapt)
+
+
+def wavefront(dx: int, dy: int) -> tuple[int, int]:
+    """(a, b) with a, b in {-1, 0, 1} such that both predecessors of p have a smaller
+    ``t = a x + b y`` than p: the pixels of one value of t depend only on earlier values, so they
+    can be computed at the same time. A whole row or column per t where one exists (the diagonal
+    directions), else an anti-diagonal (the axis directions, whose two predecessors are a row
+    neighbour and a column neighbour)."""
+    px, py = perpendicular(dx, dy)
+    preds = ((-dx, -dy), (-px, -py))
+    for a, b in ((1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)):
+        if all(a * ox + b * oy < 0 for ox, oy in preds):
+            return a, b
+    raise ValueError(f"no wavefront for direction {(dx, dy)}")  # pragma: no cover - every r has one
+
+
+@numba.njit(cache=True, parallel=True, nogil=True)
+def _path_wavefront(C, img, L, S, dx, dy, a, b, p1, p2, gamma, adapt):  # pragma: no cover - compiled
+    """One direction, a wavefront ``a x + b y = t`` at a time, its pixels in parallel. The same
+    integer recursion as :func:`_path` on the same predecessors, so the same L bit for bit."""
+    H, W, D = C.shape
+    mins = np.empty((H, W), np.int32)
+    t0 = min(0, a * (W - 1)) + min(0, b * (H - 1))
+    t1 = max(0, a * (W - 1)) + max(0, b * (H - 1))
+    along_x = b != 0
+    n = W if along_x else H
+    for t in range(t0, t1 + 1):
+        for k in numba.prange(n):
+            i = np.int64(k)  # prange's index is unsigned: mixed with signed ints it would turn float
+            if along_x:
+                x = i
+                y = (t - a * x) * b  # b = ±1
+            else:
+                y = i
+                x = t * a  # b = 0, a = ±1
+            if 0 <= x < W and 0 <= y < H:
+                _pixel(C, img, L, S, mins, x, y, dx, dy, p1, p2, gamma, adapt)
 
 
 def path_reference(C, img, dx, dy, p1, p2, gamma, adapt):
@@ -165,9 +226,8 @@ def mgm_volume(left, right, *, cost, ndisp, paths, P1, P2, p1_rel, p2_rel, p2_ad
         if reference:
             S += path_reference(C, img, dx, dy, q1, q2, float(p2_gamma), p2_adapt)
             continue
-        row_major, so, si = scan(dx, dy, *C.shape[:2])
-        _path(C, img, L, dx, dy, row_major, so, si, np.int64(q1), np.int64(q2), np.float32(p2_gamma), p2_adapt)
-        np.add(S, L, out=S, casting="unsafe")  # L >= 0; no uint32 copy of the whole volume
+        a, b = wavefront(dx, dy)
+        _path_wavefront(C, img, L, S, dx, dy, a, b, np.int32(q1), np.int32(q2), np.float32(p2_gamma), p2_adapt)
     return S, scale
 
 
