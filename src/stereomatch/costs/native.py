@@ -1,4 +1,5 @@
-"""``native``: a method's own built-in cost, for the reference methods that bring theirs.
+"""``native``: a method's own built-in cost, for the methods that bring theirs (the OpenCV
+references, and methods whose cost is part of their search, such as slanted-plane ones).
 
 cv2.StereoBM compares prefiltered images by SAD; cv2.StereoSGBM uses the Birchfield-Tomasi
 sampling-insensitive difference. Neither can take our cost slices, so they run under this cost
@@ -11,7 +12,7 @@ from ..spec import CostSpec
 
 SPEC = CostSpec(
     name="native",
-    summary="the method's own built-in cost (reference methods only)",
+    summary="the method's own built-in cost (for methods that bring theirs)",
     slices=None,
     value_range=(0.0, 1.0),
     features=False,
