@@ -11,6 +11,12 @@
 2. Peak memory: each combination in a fresh process on a 1482 x 1000 pair (the Motorcycle
    upsampled 2x) with ndisp 140; the process's peak resident set (VmHWM, imports included)
    beside the method's memory model (the bytes its budget check asks for).
+3. Cold start: each combination's first call in a fresh process (numba's cache filled, as after
+   a user's first run, and empty: compilation included) beside its second call.
+4. Roofline of SGM's aggregation: this machine's memory bandwidth (a STREAM-like copy of
+   256 MiB, read + write counted), the bytes sgm-census must move per cost cell (the volume C
+   and the sums S through memory once per path, C written once, S read once by the winner),
+   and the fraction of the bandwidth limit its measured time reaches (refinement off).
 
 Writes ``benchmarks/results/strongest.md``.
 """
@@ -80,15 +86,65 @@ def _peak_child(label: str, ndisp: int) -> None:
     print(json.dumps(dict(label=label, shape=[h, w], ndisp=ndisp, peak=hwm, model=model)))
 
 
+def _cold_child(label: str) -> None:
+    """In a fresh process: the first call (no warm-up) and a second one; prints JSON seconds."""
+    import time
+
+    from stereomatch import match
+
+    method, cost, fixed = parse(label)
+    left, right, _ = motorcycle()
+    times = []
+    for _ in range(2):
+        t0 = time.perf_counter()
+        match(left, right, method=method, cost=cost, ndisp=70, **fixed)
+        times.append(time.perf_counter() - t0)
+    print(json.dumps(dict(label=label, first=times[0], second=times[1])))
+
+
+def _cold(label: str, cache: str | None) -> dict:
+    env = dict(os.environ)
+    if cache is not None:
+        env["NUMBA_CACHE_DIR"] = cache
+    p = subprocess.run([sys.executable, __file__, "--cold-child", label], capture_output=True, text=True, env=env)
+    if p.returncode:
+        raise RuntimeError(f"{label}: {p.stderr.strip().splitlines()[-1]}")
+    return json.loads(p.stdout.strip().splitlines()[-1])
+
+
+def stream_copy_bandwidth(mib: int = 256, repeat: int = 5) -> float:
+    """Bytes per second of the best of ``repeat`` copies of a ``mib`` MiB array (read + write)."""
+    import time
+
+    a = np.ones(mib * 2**20 // 8)
+    b = np.empty_like(a)
+    best = np.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        np.copyto(b, a)
+        best = min(best, time.perf_counter() - t0)
+    return 2 * a.nbytes / best
+
+
+def sgm_bytes_per_cell(paths: int, s_bytes: int = 2, c_bytes: int = 2) -> int:
+    """Bytes through memory per cost cell for SGM: per path C read and S read and written (the
+    path's own L stays in a ring of rows that fits the cache), C written once, S read once by
+    the winner."""
+    return paths * (c_bytes + 2 * s_bytes) + c_bytes + s_bytes
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--combos", default="sgm-census,sgm+cbca-census,mgm-census")
+    ap.add_argument("--combos", default="sgm-census,sgm+cbca-census,mgm-census,patchmatch-native")
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--out", type=Path, default=OUT)
     ap.add_argument("--peak-child", help=argparse.SUPPRESS)
+    ap.add_argument("--cold-child", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.peak_child:
         return _peak_child(args.peak_child, 140)
+    if args.cold_child:
+        return _cold_child(args.cold_child)
     from stereomatch import metrics
     from stereomatch.timing import timed_match
 
@@ -111,6 +167,29 @@ def main(argv=None):
         sec = float(np.median(secs))
         rows.append((label, metrics.evaluate(d, gt)["bad2_all"], sec, sec / sec_sgbm))
         print(f"{label}: {sec:.3f} s ({sec / sec_sgbm:.1f}x SGBM)", flush=True)
+    from stereomatch.registry import check_options
+
+    sgm_paths = check_options("sgm", {}, cost="census")["paths"]
+    raw = []
+    for _ in range(args.repeat):
+        _, s_raw = timed_match(left, right, method="sgm", cost="census", ndisp=ndisp, refine=[])
+        raw.append(s_raw)
+    sec_raw = float(np.median(raw))
+    bandwidth = stream_copy_bandwidth()
+    cells = left.shape[0] * left.shape[1] * ndisp
+    moved = cells * sgm_bytes_per_cell(sgm_paths)
+    print(f"bandwidth {bandwidth / 1e9:.1f} GB/s; sgm-census without refinement {sec_raw:.3f} s, "
+          f"limit {moved / bandwidth:.3f} s", flush=True)  # fmt: skip
+    colds = []
+    import tempfile
+
+    for label in args.combos.split(","):
+        warm_cache = _cold(label, None)
+        with tempfile.TemporaryDirectory() as empty:
+            empty_cache = _cold(label, empty)
+        colds.append((label, warm_cache, empty_cache))
+        print(f"{label}: first call {warm_cache['first']:.2f} s (cache filled), {empty_cache['first']:.2f} s "
+              f"(empty cache), second {warm_cache['second']:.2f} s", flush=True)  # fmt: skip
     peaks = []
     for label in args.combos.split(","):
         p = subprocess.run([sys.executable, __file__, "--peak-child", label], capture_output=True, text=True)
@@ -132,10 +211,38 @@ def main(argv=None):
         "cv2.StereoSGBM: MODE_SGBM, block 5, P1 = 8·25, P2 = 32·25, disp12MaxDiff 1, uniqueness 10, speckle 100/2 "
         "(its holes count as errors in bad-2).",
         "",
-        "| combination | bad-2 all (%) | s / pair | × SGBM |",
-        "|---|---|---|---|",
+        "Seconds per megapixel and per gigadisparity (MiddEval3's time measures: s / (W·H / 10⁶) and "
+        "s / (W·H·ndisp / 10⁹)).",
+        "",
+        "| combination | bad-2 all (%) | s / pair | s / MP | s / GD | × SGBM |",
+        "|---|---|---|---|---|---|",
     ]
-    lines += [f"| {r[0]} | {r[1]:.2f} | {r[2]:.3f} | {r[3]:.1f} |" for r in rows]
+    mp, gd = left.shape[0] * left.shape[1] / 1e6, cells / 1e9
+    lines += [f"| {r[0]} | {r[1]:.2f} | {r[2]:.3f} | {r[2] / mp:.3f} | {r[2] / gd:.2f} | {r[3]:.1f} |" for r in rows]
+    lines += [
+        "",
+        "### Cold start: the first call in a fresh process",
+        "",
+        "numba's cache filled (what a user has after their first run: `cache=True` on every kernel) and empty "
+        "(compilation included), beside the same process's second call.",
+        "",
+        "| combination | first call, cache filled (s) | first call, empty cache (s) | second call (s) | "
+        "first / second (cache filled) |",
+        "|---|---|---|---|---|",
+    ]
+    lines += [f"| {lab} | {w['first']:.2f} | {e['first']:.2f} | {w['second']:.2f} | {w['first'] / w['second']:.1f} |"
+              for lab, w, e in colds]  # fmt: skip
+    lines += [
+        "",
+        "### Roofline of sgm-census's aggregation",
+        "",
+        f"Memory bandwidth, a STREAM-like copy of 256 MiB (read + write): {bandwidth / 1e9:.1f} GB/s. sgm-census "
+        f"({sgm_paths} paths, uint16 C and S) moves at least {sgm_bytes_per_cell(sgm_paths)} bytes per cost cell "
+        f"(per path C read, S read and written; C written once; S read by the winner): {moved / 1e9:.2f} GB for "
+        f"the {cells / 1e6:.1f} M cells of Motorcycle, {moved / bandwidth:.3f} s at the bandwidth limit. Measured "
+        f"without refinement (cost volume, paths, winner): {sec_raw:.3f} s, so the limit is reached to "
+        f"**{moved / bandwidth / sec_raw:.0%}** (the rest: the census volume, the arithmetic of the recursion).",
+    ]
     lines += [
         "",
         "### Peak memory at 1482 x 1000, ndisp 140 (the Motorcycle upsampled 2x), a fresh process each",

@@ -248,6 +248,8 @@ SPEC = MethodSpec(
     memory=memory_needed,
     seconds_per_gd=400.0,
     post_defaults={"refine": REFINE},
-    tune_space={"gamma": (5.0, 10.0, 20.0), "alpha": (0.5, 0.9), "window": (15, 21, 31)},
+    tune_space={"gamma": (5.0, 10.0, 20.0), "alpha": (0.5, 0.9), "window": (15, 21)},
+    # the combination the evaluation protocol reports (its rank in its tables)
+    protocol={"native": 11},
     order=13,
 )
