@@ -9,7 +9,8 @@ Each generated block sits between ``<!-- NAME:begin -->`` and ``<!-- NAME:end --
 * ``scorecard`` in docs/reproduction.md — that scorecard, whole.
 
 and two files are written whole: benchmarks/results/protocol.md (every split's results, from
-protocol.json, and the confidence measures' sparsification AUCs from confidence.json) and
+protocol.json; the confidence measures' sparsification AUCs from confidence.json; the ablations
+from ablation.json) and
 benchmarks/results/protocol-forest.png with the rows it plots in protocol-forest.json.
 ``python tools/update_docs.py --check`` (tests/test_docs.py) exits 1 naming every file whose
 generated part differs from its source.
@@ -31,6 +32,7 @@ RESULTS = ROOT / "benchmarks" / "results"
 PROTOCOL = RESULTS / "protocol.json"
 SCORECARD = RESULTS / "paper-real" / "reproduction.md"
 CONFIDENCE = RESULTS / "confidence.json"
+ABLATION = RESULTS / "ablation.json"
 
 #: The peers every comparison is made against, most demanding first.
 PEERS = ("pandora-full", "pandora-census5-sgm", "opencv_sgbm")
@@ -126,6 +128,41 @@ def confidence_markdown(conf: dict) -> str:
                 avg = np.mean([r[m]["avgerr"]["auc"] for r in rows])
                 lines.append(f"| {label} | {MEASURE_NAMES[m]} | {np.mean(auc):.2f} | {oracle:.2f} | "
                              + " | ".join(cells) + f" | {avg:.3f} | {delta} |")  # fmt: skip
+        lines.append("")
+    return "\n".join(lines)
+
+
+def ablation_markdown(abl: dict) -> str:
+    """The ablation section of protocol.md, from benchmarks/results/ablation.json."""
+    from stereomatch import evidence, protocol
+
+    cols = abl["metrics"]
+    lines = ["## Ablations: one step added, alone, on the test sides", "",
+             "Measured by `benchmarks/bench_ablation.py`: each combination at its tune-side values, its chain as "
+             "chosen and with the step inserted after `lr_check` (the step's own options at their defaults). "
+             "Means over the test scenes (non-occluded pixels, %; avgerr in px). Δ: the mean paired difference of "
+             "bad-2 against the chain as chosen, its 95 % bootstrap interval resampling scene families, and the "
+             "exact sign-flip p over families (no multiplicity correction: each row is one planned comparison).",
+             ""]  # fmt: skip
+    for split in abl["splits"]:
+        recs = split["records"]
+        lines += [f"### {split['name']}", "",
+                  "| method-cost | chain | " + " | ".join(c.replace("_nonocc", "") for c in cols)
+                  + " | Δ bad-2 [95 %] | p |", "|---|---|" + "---|" * len(cols) + "---|---|"]  # fmt: skip
+        for label in dict.fromkeys(r["label"] for r in recs):
+            base = {r["scene"]: r for r in recs if r["label"] == label and r["variant"] == "as chosen"}
+            for variant in dict.fromkeys(r["variant"] for r in recs if r["label"] == label):
+                rows = [r for r in recs if r["label"] == label and r["variant"] == variant]
+                means = " | ".join(f"{np.mean([r[c] for r in rows]):.2f}" for c in cols)
+                if variant == "as chosen":
+                    delta, p = "—", "—"
+                else:
+                    d = [r["bad2_nonocc"] - base[r["scene"]]["bad2_nonocc"] for r in rows]
+                    fam = [protocol.family(r["scene"].split("/", 1)[-1]) for r in rows]
+                    lo, hi = evidence.cluster_interval(d, fam)
+                    delta, p = f"{np.mean(d):+.2f} [{lo:+.2f}, {hi:+.2f}]", f"{evidence.sign_flip(d, fam):.3f}"
+                chain = ", ".join(rows[0]["chain"])
+                lines.append(f"| {label} | {variant}: {chain} | {means} | {delta} | {p} |")
         lines.append("")
     return "\n".join(lines)
 
@@ -262,6 +299,8 @@ def rendered() -> dict[Path, str | bytes]:
         text = protocol_markdown(result)
         if CONFIDENCE.exists():
             text += "\n" + confidence_markdown(json.loads(CONFIDENCE.read_text()))
+        if ABLATION.exists():
+            text += "\n" + ablation_markdown(json.loads(ABLATION.read_text()))
         out[RESULTS / "protocol.md"] = text
         out[RESULTS / "protocol-forest.json"] = json.dumps(forest_rows(result), indent=1) + "\n"
     return out
