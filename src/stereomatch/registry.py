@@ -187,6 +187,11 @@ def post_options(spec: MethodSpec) -> dict[str, Option]:
                               kind="str", choices=("none", *_aggregations())),
         "refine": Option(tuple(d.get("refine", ())), "refinement steps run on the map, in order", kind="steps",
                          choices=tuple(_refinements())),
+        "bands": Option(d.get("bands", 1), "horizontal strips the method matches one at a time (1: the whole "
+                        "image), to bound its memory; the refinement runs on the whole map", kind="int", lo=1,
+                        hi=4096),
+        "band_overlap": Option(d.get("band_overlap", 32), "rows each strip reaches beyond its own above and below",
+                               kind="int", lo=0, hi=100_000, unit="px"),
     }  # fmt: skip
 
 
@@ -323,12 +328,47 @@ def memory_needed(method: str, values: Mapping[str, Any], h: int, w: int, ndisp:
     measured peak of fresh processes): the budget check, ``stereomatch plan`` and Snakemake's
     ``mem_mb`` use it."""
     spec = method_spec(method)
-    need = spec.memory_of(h, w, ndisp, values)
+    hs = band_height(h, values.get("bands", 1), values.get("band_overlap", 0))  # the rows one method call sees
+    need = spec.memory_of(hs, w, ndisp, values)
     if values.get("aggregation", "none") != "none":
-        need += aggregation_spec(values["aggregation"]).memory(h, w)
+        need += aggregation_spec(values["aggregation"]).memory(hs, w)
     steps = [refinement_spec(r) for r in values.get("refine", ())]
     need += max((st.memory(h, w, ndisp) for st in steps), default=0)
     return int(need + _MATCH_BYTES_PER_PIXEL * h * w)
+
+
+def band_rows(h: int, bands: int, overlap: int) -> list[tuple[int, int, int, int]]:
+    """The strips of :func:`match`'s ``bands``: ``(lo, hi, a, b)`` per strip, rows lo .. hi - 1
+    matched and rows a .. b - 1 (its own, in order, covering the image once) kept.
+
+    Examples
+    --------
+    >>> band_rows(10, 2, 2)
+    [(0, 7, 0, 5), (3, 10, 5, 10)]
+    """
+    bands = max(1, min(int(bands), h))
+    edges = np.linspace(0, h, bands + 1).round().astype(int)
+    return [(max(0, int(a) - overlap), min(h, int(b) + overlap), int(a), int(b)) for a, b in zip(edges, edges[1:])]
+
+
+def band_height(h: int, bands: int, overlap: int) -> int:
+    """The most rows one strip of :func:`band_rows` matches."""
+    return max(hi - lo for lo, hi, _, _ in band_rows(h, bands, overlap))
+
+
+def _banded(run, left, right, bands: int, overlap: int):
+    """``run(left, right)`` (a map, or a (left, right) pair of maps) strip by strip, each strip's
+    own rows kept: rectified views match along rows, so a strip needs no other rows but the
+    ``overlap`` that the method's windows and vertical paths reach into."""
+    if bands <= 1:
+        return run(left, right)
+    parts = [(run(left[lo:hi], right[lo:hi]), lo, a, b) for lo, hi, a, b in band_rows(left.shape[0], bands, overlap)]
+    pair = isinstance(parts[0][0], tuple)
+
+    def stitch(i):
+        return np.concatenate([(out[i] if pair else out)[a - lo : b - lo] for out, lo, a, b in parts], axis=0)
+
+    return (stitch(0), stitch(1)) if pair else stitch(None)
 
 
 def seconds_needed(method: str, values: Mapping[str, Any], h: int, w: int, ndisp: int) -> float:
@@ -340,6 +380,8 @@ def seconds_needed(method: str, values: Mapping[str, Any], h: int, w: int, ndisp
     gd = h * w * ndisp / 1e9
     agg = values.get("aggregation", "none")
     per_run = spec.estimate_seconds(h, w, ndisp) + (aggregation_spec(agg).seconds_per_gd * gd if agg != "none" else 0)
+    strips = band_rows(h, values.get("bands", 1), values.get("band_overlap", 0))
+    per_run *= sum(hi - lo for lo, hi, _, _ in strips) / h  # the overlapping rows are matched twice
     total = per_run
     for r in values.get("refine", ()):
         st = refinement_spec(r)
@@ -595,17 +637,22 @@ def _run(left, right, method: str, cost: str, ndisp: int | None, options: Mappin
     own = {k: values[k] for k in spec.options}
     right_map = None
     wants_right = "lr_check" in values["refine"] or want_confidence
+    bands, overlap = values["bands"], values["band_overlap"]
+
+    def method_map(fn, a, b):
+        return _banded(lambda x, y: fn(x, y, cost=bound, ndisp=ndisp, **own), a, b, bands, overlap)
+
     if wants_right and spec.match_both is not None:  # both maps from one computation
-        disp, right_map = spec.match_both(left, right, cost=bound, ndisp=ndisp, **own)
+        disp, right_map = method_map(spec.match_both, left, right)
         right_map = _checked_result(right_map, f"method {method!r}", left.shape, ndisp, "right map")
     else:
-        disp = spec.match(left, right, cost=bound, ndisp=ndisp, **own)
+        disp = method_map(spec.match, left, right)
     disp = _checked_result(disp, f"method {method!r}", left.shape, ndisp)
 
     def right_map_on_demand():  # the right view's map, computed on first use
         nonlocal right_map
         if right_map is None:  # the same method on the mirrored pair, right as reference
-            mirrored = spec.match(np.fliplr(right).copy(), np.fliplr(left).copy(), cost=bound, ndisp=ndisp, **own)
+            mirrored = method_map(spec.match, np.fliplr(right).copy(), np.fliplr(left).copy())
             right_map = np.fliplr(_checked_result(mirrored, f"method {method!r}", left.shape, ndisp, "right map"))
         return right_map
 
