@@ -190,6 +190,9 @@ def _cmd_match(args) -> int:
         raise ValueError(f"{args.right}: image size {right.shape[1]}x{right.shape[0]} differs from {args.left} "
                          f"({left.shape[1]}x{left.shape[0]})")  # fmt: skip
     gl, gr = preprocess.preprocess_pair(left, right, args.scale)
+    if left.ndim == 3 and right.ndim == 3:  # colour views: the methods that use colour get them
+        options["colour"] = tuple(preprocess.resize_image(np.asarray(v[:, :, :3], np.float64), args.scale)
+                                  for v in (left, right))  # fmt: skip
     if nodata.any():  # the left view's pixels without a value: left invalid (validity 7), through match_result
         nodata = preprocess.resize_image(nodata.astype(np.float64), args.scale) > 0
         extra["nodata"] = True

@@ -480,7 +480,7 @@ def _unshift_right_map(rmap: np.ndarray, dmin: int) -> np.ndarray:
 
 
 def match(left: np.ndarray, right: np.ndarray, *, method: str, cost: str, ndisp: int | None = None,
-          disparity_range: tuple[int, int] | None = None, **options) -> np.ndarray:  # fmt: skip
+          disparity_range: tuple[int, int] | None = None, colour=None, **options) -> np.ndarray:  # fmt: skip
     """Disparity of the left view by ``method`` with matching ``cost``.
 
     Parameters
@@ -498,6 +498,10 @@ def match(left: np.ndarray, right: np.ndarray, *, method: str, cost: str, ndisp:
     disparity_range : (int, int), optional
         Instead of ``ndisp``: the disparities dmin .. dmax (inclusive; negative allowed, as
         OpenCV's ``minDisparity`` and Pandora's range), fewer than W of them.
+    colour : (ndarray, ndarray), optional
+        The views in colour, (H, W, 3) grey-level units [0, 255], beside the gray ``left`` and
+        ``right``: the methods that use colour (``MethodSpec.colour``, e.g. PatchMatch's support
+        weights and pixel cost) read them; the others match the gray views as always.
     **options
         Method options and the costs' options (``stereomatch methods`` lists them with their
         defaults and allowed values); an unknown option or a bad value is an error.
@@ -527,7 +531,7 @@ def match(left: np.ndarray, right: np.ndarray, *, method: str, cost: str, ndisp:
     >>> int(np.median(d[:, 10:]))
     4
     """
-    return _run(left, right, method, cost, ndisp, options, disparity_range=disparity_range).disparity
+    return _run(left, right, method, cost, ndisp, options, disparity_range=disparity_range, colour=colour).disparity
 
 
 @dataclasses.dataclass(frozen=True)
@@ -568,7 +572,7 @@ class MatchResult:
 
 def match_result(left: np.ndarray, right: np.ndarray, *, method: str, cost: str, ndisp: int | None = None,
                  disparity_range: tuple[int, int] | None = None, confidence: bool = False,
-                 nodata: np.ndarray | None = None, **options) -> MatchResult:  # fmt: skip
+                 nodata: np.ndarray | None = None, colour=None, **options) -> MatchResult:  # fmt: skip
     """:func:`match` with what a user of the map needs beside it: the validity of every pixel,
     the right view's map where one was computed, and optionally a confidence (a second run of
     the method on the mirrored pair where it gives no right map from one computation).
@@ -586,7 +590,7 @@ def match_result(left: np.ndarray, right: np.ndarray, *, method: str, cost: str,
         nodata = np.asarray(nodata)
         if nodata.dtype != bool or nodata.shape != np.shape(left):
             raise ValueError(f"nodata must be an (H, W) bool mask of the left view, got {nodata.dtype} {nodata.shape}")
-    out = _run(left, right, method, cost, ndisp, options, want_confidence=bool(confidence),
+    out = _run(left, right, method, cost, ndisp, options, want_confidence=bool(confidence), colour=colour,
                disparity_range=disparity_range)  # fmt: skip
     if nodata is None or not nodata.any():
         return out
@@ -620,14 +624,30 @@ def _confidence(final, labels, left, right, bound, ndisp, right_map):
     return conf, parts
 
 
+def _check_colour(colour, shape) -> tuple[np.ndarray, np.ndarray] | None:
+    if colour is None:
+        return None
+    try:
+        cl, cr = (np.asarray(c) for c in colour)
+    except (TypeError, ValueError):
+        raise ValueError("colour must be a (left, right) pair of (H, W, 3) arrays") from None
+    for name, c in (("left", cl), ("right", cr)):
+        if c.shape != (*shape, 3) or not np.issubdtype(c.dtype, np.number) or not np.isfinite(c).all():
+            raise ValueError(f"colour {name} must be a finite (H, W, 3) array of the gray views' size {shape}, "
+                             f"got {c.dtype} {c.shape}")  # fmt: skip
+    return np.ascontiguousarray(cl, np.float64), np.ascontiguousarray(cr, np.float64)
+
+
 def _run(left, right, method: str, cost: str, ndisp: int | None, options: Mapping[str, Any],
-         want_confidence: bool = False, disparity_range=None) -> MatchResult:  # fmt: skip
+         want_confidence: bool = False, disparity_range=None, colour=None) -> MatchResult:  # fmt: skip
     spec = method_spec(method)
     cost_spec(cost)
     dmin, ndisp = disparity_search(ndisp, disparity_range, np.shape(left)[1] if np.ndim(left) == 2 else 0)
     left, right, ndisp = _check_pair(left, right, ndisp)
+    colour = _check_colour(colour, left.shape) if spec.colour else None  # the others match gray
     if dmin:  # search dmin .. dmax as 0 .. ndisp - 1 against the shifted right view
         right = _shift_right(right, dmin)
+        colour = None if colour is None else (colour[0], _shift_right(colour[1], dmin))
     values = check_options(method, options, cost=cost, shape=left.shape)
     if "memory_budget" not in spec.options:  # the methods with a budget option check it themselves
         from .memory import check_budget
@@ -639,8 +659,19 @@ def _run(left, right, method: str, cost: str, ndisp: int | None, options: Mappin
     wants_right = "lr_check" in values["refine"] or want_confidence
     bands, overlap = values["bands"], values["band_overlap"]
 
-    def method_map(fn, a, b):
-        return _banded(lambda x, y: fn(x, y, cost=bound, ndisp=ndisp, **own), a, b, bands, overlap)
+    def method_map(fn, a, b, rgb=colour):
+        if not spec.colour:
+            return _banded(lambda x, y: fn(x, y, cost=bound, ndisp=ndisp, **own), a, b, bands, overlap)
+        if rgb is None:
+            return _banded(lambda x, y: fn(x, y, cost=bound, ndisp=ndisp, colour=None, **own), a, b, bands, overlap)
+        # the colour views ride along as extra channels of the strips
+        ga, gb = np.dstack([a, rgb[0]]), np.dstack([b, rgb[1]])
+
+        def strip(x, y):
+            return fn(np.ascontiguousarray(x[..., 0]), np.ascontiguousarray(y[..., 0]), cost=bound, ndisp=ndisp,
+                      colour=(np.ascontiguousarray(x[..., 1:]), np.ascontiguousarray(y[..., 1:])), **own)  # fmt: skip
+
+        return _banded(strip, ga, gb, bands, overlap)
 
     if wants_right and spec.match_both is not None:  # both maps from one computation
         disp, right_map = method_map(spec.match_both, left, right)
@@ -652,7 +683,8 @@ def _run(left, right, method: str, cost: str, ndisp: int | None, options: Mappin
     def right_map_on_demand():  # the right view's map, computed on first use
         nonlocal right_map
         if right_map is None:  # the same method on the mirrored pair, right as reference
-            mirrored = method_map(spec.match, np.fliplr(right).copy(), np.fliplr(left).copy())
+            flipped = None if colour is None else (np.fliplr(colour[1]).copy(), np.fliplr(colour[0]).copy())
+            mirrored = method_map(spec.match, np.fliplr(right).copy(), np.fliplr(left).copy(), flipped)
             right_map = np.fliplr(_checked_result(mirrored, f"method {method!r}", left.shape, ndisp, "right map"))
         return right_map
 

@@ -468,6 +468,9 @@ class MethodSpec:
         One of the paper's six methods (Table 3 and the claims use these only).
     reference : bool
         A field reference (e.g. OpenCV's), reported beside the paper's methods.
+    colour : bool
+        Whether it uses colour: it then receives ``colour=(left_rgb, right_rgb)`` ((H, W, 3)
+        float64 in [0, 255], or None when the caller gave gray views only) beside the gray views.
     order : int
         Listing order (the paper's methods first, in the paper's order).
     """
@@ -488,6 +491,7 @@ class MethodSpec:
     protocol: Mapping[str, int] = dataclasses.field(default_factory=dict)
     paper: bool = False
     reference: bool = False
+    colour: bool = False
     order: int = 100
 
     def cost_values(self, cost: str | None) -> dict[str, Any]:

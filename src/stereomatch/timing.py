@@ -42,8 +42,14 @@ def warm_up(method: str, cost: str, left: np.ndarray | None = None, right: np.nd
         left, right = img, np.roll(img, -2, axis=1)
     else:
         left, right = _crop(left, h, h + 24), _crop(right, h, h + 24)
+    colour = options.pop("colour", None)
+    if colour is not None:  # the colour views, cropped alike (a method's colour kernels compile too)
+        try:
+            colour = tuple(_crop(np.asarray(c), *left.shape) for c in colour)
+        except (TypeError, ValueError, IndexError):
+            colour = None
     try:
-        match(left, right, method=method, cost=cost, ndisp=min(4, left.shape[1] - 1), **options)
+        match(left, right, method=method, cost=cost, ndisp=min(4, left.shape[1] - 1), colour=colour, **options)
     except (ValueError, MemoryError, KeyError):
         pass
 
@@ -71,6 +77,7 @@ def timed(fn, left: np.ndarray, right: np.ndarray, *, method: str, cost: str, nd
     warm-up as :func:`timed_match`; returns its result and the call's seconds."""
     warm_up(method, cost, left, right, **{k: v for k, v in options.items()
                                           if k not in ("confidence", "disparity_range", "nodata")})  # fmt: skip
+    # (a ``colour`` pair goes to the warm-up, which crops it)
     t0 = time.perf_counter()
     out = fn(left, right, method=method, cost=cost, ndisp=ndisp, **options)
     return out, time.perf_counter() - t0

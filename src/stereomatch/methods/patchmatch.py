@@ -7,7 +7,8 @@ over a window W_p around p,
     ρ(q, q') = (1 - α) min(|I_q - I'_{q'}|, τ_col) + α min(|∇I_q - ∇I'_{q'}|, τ_grad),
 
 with the right view and its x-gradient sampled at the sub-pixel q' by linear interpolation
-(the paper's cost, on gray levels: the views reach the methods gray). A slanted plane
+(the paper's cost: on the colour views where :func:`stereomatch.match` is given them, each
+difference the mean over the channels; else on gray levels). A slanted plane
 fits slanted and curved surfaces, which fronto-parallel windows (BM, SGM's pixel costs) cut
 into steps; the disparity is the plane's value at p, so it is sub-pixel by construction.
 
@@ -89,18 +90,21 @@ def _uniform(seed, a, b, c):  # pragma: no cover - compiled
 
 @numba.njit(cache=True, inline="always")
 def _plane_cost(I, G, Ir, Gr, wlut, x, y, a, b, c, r, stride, alpha, tau_c, tau_g, dmax):  # pragma: no cover
-    """m(p, f) of the plane (a, b, c) at p = (x, y); inf when d_f(p) leaves [0, dmax]."""
-    H, W = I.shape
+    """m(p, f) of the plane (a, b, c) at p = (x, y); inf when d_f(p) leaves [0, dmax]. ``I``,
+    ``Ir``: (H, W, C) views (C = 1 gray, 3 colour: differences are channel means)."""
+    H, W, C = I.shape
     dp = a * x + b * y + c
     if dp < 0.0 or dp > dmax:
         return np.inf
-    ip = I[y, x]
+    inv = 1.0 / C
     far = (1.0 - alpha) * tau_c + alpha * tau_g  # a sample outside the right view: the worst cost
     total = 0.0
     for yy in range(max(0, y - r), min(H, y + r + 1), stride):
         for xx in range(max(0, x - r), min(W, x + r + 1), stride):
-            iq = I[yy, xx]
-            w = wlut[min(255, int(abs(ip - iq) + 0.5))]
+            dist = 0.0
+            for ch in range(C):
+                dist += abs(I[y, x, ch] - I[yy, xx, ch])
+            w = wlut[min(255, int(dist * inv + 0.5))]
             xr = xx - (a * xx + b * yy + c)
             if xr < 0.0 or xr > W - 1:
                 total += w * far
@@ -109,9 +113,11 @@ def _plane_cost(I, G, Ir, Gr, wlut, x, y, a, b, c, r, stride, alpha, tau_c, tau_
             if x0 >= W - 1:
                 x0 = W - 2
             f = xr - x0
-            ir = (1.0 - f) * Ir[yy, x0] + f * Ir[yy, x0 + 1]
+            diff = 0.0
+            for ch in range(C):
+                diff += abs(I[yy, xx, ch] - ((1.0 - f) * Ir[yy, x0, ch] + f * Ir[yy, x0 + 1, ch]))
             gr = (1.0 - f) * Gr[yy, x0] + f * Gr[yy, x0 + 1]
-            total += w * ((1.0 - alpha) * min(abs(iq - ir), tau_c) + alpha * min(abs(G[yy, xx] - gr), tau_g))
+            total += w * ((1.0 - alpha) * min(diff * inv, tau_c) + alpha * min(abs(G[yy, xx] - gr), tau_g))
     return total
 
 
@@ -136,7 +142,7 @@ def _random_normal(seed, i, k, t, max_slant):  # pragma: no cover - compiled
 
 @numba.njit(cache=True, parallel=True, nogil=True)
 def _init(I, G, Ir, Gr, wlut, planes, costs, r, stride, alpha, tau_c, tau_g, dmax, seed, max_slant):  # pragma: no cover
-    H, W = I.shape
+    H, W = I.shape[0], I.shape[1]
     for y in numba.prange(H):
         for x in range(W):
             i = y * W + x
@@ -152,7 +158,7 @@ def _sweep(I, G, Ir, Gr, wlut, planes, costs, colour, rnd, r, stride, alpha, tau
            draws, dz, dn, max_slant):  # pragma: no cover - compiled  # fmt: skip
     """Propagation then refinement for the pixels with (x + y) % 2 == colour, in parallel. They
     read the planes of the other colour only, so the order of the threads does not matter."""
-    H, W = I.shape
+    H, W = I.shape[0], I.shape[1]
     for y in numba.prange(H):
         for x in range((y + colour) % 2, W, 2):
             best = costs[y, x]
@@ -210,12 +216,18 @@ def _gradient(img: np.ndarray) -> np.ndarray:
     return g
 
 
-def search(left, right, ndisp, *, window, stride, gamma, alpha, tau_col, tau_grad, iterations, refine_draws, seed):
-    """The planes (H, W, 3: a, b, c) and their costs (H, W) after the search above."""
-    I = np.ascontiguousarray(left, np.float64)
-    Ir = np.ascontiguousarray(right, np.float64)
-    G, Gr = _gradient(I), _gradient(Ir)
-    h, w = I.shape
+def search(left, right, ndisp, *, window, stride, gamma, alpha, tau_col, tau_grad, iterations, refine_draws, seed,
+           colour=None):  # fmt: skip
+    """The planes (H, W, 3: a, b, c) and their costs (H, W) after the search above; with
+    ``colour`` ((H, W, 3) views) the weights and the intensity term compare colours (channel
+    means, so the same thresholds apply), the gradient term stays the gray views'."""
+    gl, gr = np.ascontiguousarray(left, np.float64), np.ascontiguousarray(right, np.float64)
+    G, Gr = _gradient(gl), _gradient(gr)
+    if colour is None:
+        I, Ir = gl[:, :, None], gr[:, :, None]
+    else:
+        I, Ir = (np.ascontiguousarray(c, np.float64) for c in colour)
+    h, w = gl.shape
     wlut = np.exp(-np.arange(256, dtype=np.float64) / gamma)
     planes = np.empty((h, w, 3), np.float64)
     costs = np.empty((h, w), np.float64)
@@ -231,9 +243,10 @@ def search(left, right, ndisp, *, window, stride, gamma, alpha, tau_col, tau_gra
     return planes, costs
 
 
-def match_patchmatch(left, right, *, cost, ndisp, **options):
-    """PatchMatch Stereo disparity; (H, W) float64 inputs, (H, W) float32 output, sub-pixel."""
-    planes, _ = search(left, right, ndisp, **options)
+def match_patchmatch(left, right, *, cost, ndisp, colour=None, **options):
+    """PatchMatch Stereo disparity; (H, W) float64 inputs (and their colour, when given), (H, W)
+    float32 output, sub-pixel."""
+    planes, _ = search(left, right, ndisp, colour=colour, **options)
     out = np.empty(left.shape, np.float32)
     _disparity(planes, out)
     return np.clip(out, np.float32(0), np.float32(ndisp - 1))
@@ -251,5 +264,6 @@ SPEC = MethodSpec(
     tune_space={"gamma": (5.0, 10.0, 20.0), "alpha": (0.5, 0.9), "window": (15, 21)},
     # the combination the evaluation protocol reports (its rank in its tables)
     protocol={"native": 11},
+    colour=True,
     order=13,
 )
