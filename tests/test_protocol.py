@@ -61,3 +61,91 @@ def test_a_bad_protocol_file(tmp_path):
     (tmp_path / "p.yaml").write_text("sets: {a: {dataset: kitti, scenes: [x]}}\nsplits: {}\n")
     with pytest.raises(ValueError, match="set 'a' needs a dataset"):
         protocol.load(tmp_path / "p.yaml")
+
+
+def _download_doc(tmp_path, download: str):
+    p = tmp_path / "config" / "d.yaml"
+    p.parent.mkdir(exist_ok=True)
+    p.write_text(
+        "sets:\n"
+        f"  q: {{dataset: local, base_url: {tmp_path / 'absent'}, scenes: [Teddy], download: {download}}}\n"
+        "  o: {dataset: synthetic, scenes: [slanted], width: 64, height: 48, ndisp: 12}\n"
+        "splits:\n  s: {tune: [o], test: [q]}\n"
+    )
+    return protocol.load(p)
+
+
+def _middeval3_site(site):
+    """MiddEval3's two Q archives on a loopback server, holding Teddy (a generated scene)."""
+    import io as _io
+    import zipfile
+
+    import cv2
+    import numpy as np
+
+    from stereomatch import datasets, io
+
+    s = datasets.synthetic.render_scene("occlusion", width=64, height=48, ndisp=12)
+
+    def png(a):
+        return cv2.imencode(".png", a[:, :, ::-1] if a.ndim == 3 else a)[1].tobytes()
+
+    def zipped(entries):
+        buf = _io.BytesIO()
+        with zipfile.ZipFile(buf, "w") as zf:
+            for name, data in entries:
+                zf.writestr(name, data)
+        return buf.getvalue()
+
+    root = "MiddEval3/trainingQ/Teddy/"
+    pfm = b"Pf\n64 48\n-1\n" + np.ascontiguousarray(s.disp[::-1]).astype("<f4").tobytes()
+    site.files["/zip/MiddEval3-data-Q.zip"] = zipped(
+        [(root + "im0.png", png(s.left)), (root + "im1.png", png(s.right)),
+         (root + "calib.txt", io.format_calib(s.calib).encode())])  # fmt: skip
+    site.files["/zip/MiddEval3-GT0-Q.zip"] = zipped(
+        [(root + "disp0GT.pfm", pfm), (root + "mask0nocc.png", png(np.where(s.nonocc, 255, 128).astype(np.uint8)))]
+    )
+    return s
+
+
+def test_a_missing_local_set_downloads_its_scenes_by_name(tmp_path):
+    import numpy as np
+    from loopback import Site
+
+    from stereomatch import io
+
+    with Site() as site:
+        s = _middeval3_site(site)
+        doc = _download_doc(tmp_path, f"{{datasets: {{middeval3: [Teddy]}}, resolution: Q, base_url: {site.url}/zip, "
+                                      "retries: 0}")  # fmt: skip
+        (folder,) = protocol.materialise(protocol.split(doc, "s").test, tmp_path / "work")
+    np.testing.assert_array_equal(io.read_pfm(folder / "disp0.pfm"), s.disp)
+    scenes = protocol.load_scenes(protocol.split(doc, "s").test, tmp_path / "work")  # installed: no download
+    assert scenes[0].name == "q/Teddy" and scenes[0].left.shape == (48, 64)
+
+
+def test_offline_a_missing_set_says_in_one_line_what_it_needs(tmp_path):
+    import socket
+
+    with socket.socket() as sock:  # a port nobody listens on: the download fails at once
+        sock.bind(("127.0.0.1", 0))
+        port = sock.getsockname()[1]
+    doc = _download_doc(tmp_path, f"{{datasets: {{middeval3: [Teddy]}}, base_url: 'http://127.0.0.1:{port}/zip', "
+                                  "retries: 0}")  # fmt: skip
+    with pytest.raises(ValueError) as exc:
+        protocol.materialise(protocol.split(doc, "s").test, tmp_path / "work")
+    msg = str(exc.value)
+    assert "absent does not exist and Teddy could not be downloaded from middeval3" in msg and "offline" in msg
+    assert "\n" not in msg and not (tmp_path / "work" / "q" / "Teddy").exists()
+
+
+@pytest.mark.parametrize("download, message", [
+    ("{datasets: {kitti: [Teddy]}}", "download dataset 'kitti' is not a downloadable dataset"),
+    ("{datasets: {middeval3: [Nope]}}", "download dataset 'middeval3' has no scene 'Nope'"),
+    ("{datasets: {middeval3: []}}", "download names no dataset for 'Teddy'"),
+    ("{datasets: {middeval3: [Teddy]}, colour: 1}", "download has an unknown key 'colour'"),
+    ("[middeval3]", "download needs a 'datasets' mapping"),
+])  # fmt: skip
+def test_a_bad_download_is_refused_when_the_protocol_loads(tmp_path, download, message):
+    with pytest.raises(ValueError, match=message):
+        _download_doc(tmp_path, download)

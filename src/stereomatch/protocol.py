@@ -12,6 +12,11 @@ the same physical scene: ``Baby1``/``Baby2``/``Baby3`` are Baby, ``Cloth1..4`` C
 ``MotorcycleE`` Motorcycle, ``ArtL`` Art, ``Piano-imperfect`` Piano. A family on both sides of
 a split would let a method be tuned on the scene it is tested on, so :func:`split` refuses it,
 as it refuses an unknown set, scene or split and an empty side, each in one line.
+
+A set read from a local folder may name where the same scenes **download** by name when that
+folder is missing (``download``: a dataset per scene, and that dataset's fetch options):
+:func:`materialise` then fetches them into the cache folder, and says in one line what it
+needs when it cannot (offline, or a failed download).
 """
 
 from __future__ import annotations
@@ -33,6 +38,9 @@ class SceneRef:
     scene: str
     base_url: str | None = None
     options: tuple[tuple[str, object], ...] = ()
+    #: Where the scene downloads by name when ``base_url`` is a missing local folder:
+    #: (dataset, its fetch options), or None.
+    download: tuple[str, tuple[tuple[str, object], ...]] | None = None
 
     @property
     def key(self) -> str:
@@ -89,14 +97,17 @@ def load(path: str | Path) -> dict:
     for name, s in doc["sets"].items():
         if not isinstance(s, dict) or s.get("dataset") not in DATASETS or not isinstance(s.get("scenes"), list):
             raise _error(path, f"set {name!r} needs a dataset (one of {list(DATASETS)}) and a list of scenes")
-        unknown = sorted(set(s) - {"dataset", "scenes", "base_url", "description"} - fetch_keys)
+        unknown = sorted(set(s) - {"dataset", "scenes", "base_url", "description", "download"} - fetch_keys)
         if unknown:
-            keys = ", ".join(["dataset", "scenes", "base_url", "description", *sorted(fetch_keys - {"base_url"})])
+            keys = ", ".join(["dataset", "scenes", "base_url", "description", "download",
+                              *sorted(fetch_keys - {"base_url"})])  # fmt: skip
             raise _error(path, f"set {name!r}: unknown key {unknown[0]!r}; keys: {keys}")
         try:
             FetchOptions(**{k: v for k, v in s.items() if k in fetch_keys})
         except ValueError as exc:
             raise _error(path, f"set {name!r}: {exc}") from None
+        if "download" in s:
+            _check_download(path, name, s, fetch_keys)
         for scene in s["scenes"]:
             check_scene_name(scene, f"{path}: set {name!r} scene")
     for name, sp in doc["splits"].items():
@@ -106,6 +117,35 @@ def load(path: str | Path) -> dict:
     doc["_path"] = str(path)
     doc["_root"] = str(path.resolve().parent.parent)  # relative folders are the project root's
     return doc
+
+
+def _check_download(path, name: str, s: Mapping, fetch_keys: set) -> None:
+    """``download: {datasets: {<dataset>: [scenes]}, <fetch option>: value, ...}``: every scene
+    of the set under one downloadable dataset that has it."""
+    from .datasets import DATASETS, FetchOptions, scenes
+
+    d = s["download"]
+    if not isinstance(d, dict) or not isinstance(d.get("datasets"), dict):
+        raise _error(path, f"set {name!r}: download needs a 'datasets' mapping of dataset -> scenes")
+    placed: dict[str, str] = {}
+    for ds, names in d["datasets"].items():
+        if ds not in DATASETS or ds == "local":
+            raise _error(path, f"set {name!r}: download dataset {ds!r} is not a downloadable dataset")
+        known = scenes(ds)
+        for sc in names or ():
+            if known and sc not in known:
+                raise _error(path, f"set {name!r}: download dataset {ds!r} has no scene {sc!r}")
+            placed[sc] = ds
+    missing = [sc for sc in s["scenes"] if sc not in placed]
+    if missing:
+        raise _error(path, f"set {name!r}: download names no dataset for {missing[0]!r}")
+    extra = sorted(set(d) - {"datasets"} - fetch_keys)
+    if extra:
+        raise _error(path, f"set {name!r}: download has an unknown key {extra[0]!r}")
+    try:
+        FetchOptions(**{k: v for k, v in d.items() if k != "datasets"})
+    except ValueError as exc:
+        raise _error(path, f"set {name!r}: download: {exc}") from None
 
 
 def _refs(doc: Mapping, items, side: str, split_name: str) -> list[SceneRef]:
@@ -123,10 +163,13 @@ def _refs(doc: Mapping, items, side: str, split_name: str) -> list[SceneRef]:
             base = s.get("base_url")
             if base and not re.match(r"^[a-z]+://", base) and not Path(base).is_absolute():
                 base = str(Path(doc["_root"]) / base)
-            opts = tuple(
-                sorted((k, v) for k, v in s.items() if k not in ("dataset", "scenes", "base_url", "description"))
-            )
-            out.append(SceneRef(set_name, s["dataset"], sc, base, opts))
+            opts = tuple(sorted((k, v) for k, v in s.items()
+                                if k not in ("dataset", "scenes", "base_url", "description", "download")))  # fmt: skip
+            download = None
+            if "download" in s:
+                ds = next(k for k, v in s["download"]["datasets"].items() if sc in (v or ()))
+                download = (ds, tuple(sorted((k, v) for k, v in s["download"].items() if k != "datasets")))
+            out.append(SceneRef(set_name, s["dataset"], sc, base, opts, download))
     return out
 
 
@@ -166,19 +209,30 @@ def materialise(refs, root: str | Path) -> list[Path]:
     :func:`stereomatch.datasets.origin`) is reused as it is; one fetched with other options
     (a changed ``gt_divisor``, another source folder) is fetched again."""
     from .datasets import fetch, installed_origin, origin
+    from .datasets.download import DownloadError
 
     out = []
     for r in refs:
         dest = Path(root) / r.set / r.scene
-        kwargs = dict(base_url=r.base_url, **dict(r.options))
-        if installed_origin(dest) != _jsonable(origin(r.dataset, r.scene, **kwargs)):
-            if r.dataset == "local" and r.base_url and not Path(r.base_url).is_dir():
+        dataset, kwargs = r.dataset, dict(base_url=r.base_url, **dict(r.options))
+        missing = r.dataset == "local" and r.base_url and not Path(r.base_url).is_dir()
+        if missing and r.download is not None:  # the same scene, by name, from its dataset
+            dataset, kwargs = r.download[0], dict(r.download[1])
+        if installed_origin(dest) != _jsonable(origin(dataset, r.scene, **kwargs)):
+            if missing and r.download is None:
                 raise ValueError(
                     f"set {r.set!r} reads its scenes from {r.base_url}, which does not exist: put the scene folders "
                     "there or point the set's base_url at your copy (the MiddEval3 and Middlebury 2005/2006 scenes "
                     "download by name: stereomatch fetch middeval3 / middlebury2005 / middlebury2006)"
                 )
-            fetch(r.dataset, r.scene, dest, progress=False, **kwargs)
+            try:
+                fetch(dataset, r.scene, dest, progress=False, **kwargs)
+            except DownloadError as exc:
+                if not missing:
+                    raise
+                raise ValueError(f"set {r.set!r}: {r.base_url} does not exist and {r.scene} could not be downloaded "
+                                 f"from {dataset} ({str(exc).splitlines()[0]}); offline, put the scene folders "
+                                 "there") from None  # fmt: skip
         out.append(dest)
     return out
 
