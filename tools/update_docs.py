@@ -161,7 +161,7 @@ def ablation_markdown(abl: dict) -> str:
                     fam = [protocol.family(r["scene"].split("/", 1)[-1]) for r in rows]
                     lo, hi = evidence.cluster_interval(d, fam)
                     delta, p = f"{np.mean(d):+.2f} [{lo:+.2f}, {hi:+.2f}]", f"{evidence.sign_flip(d, fam):.3f}"
-                chain = ", ".join(rows[0]["chain"])
+                chain = ", ".join(rows[0]["chain"]) or "no refinement"
                 lines.append(f"| {label} | {variant}: {chain} | {means} | {delta} | {p} |")
         lines.append("")
     return "\n".join(lines)
