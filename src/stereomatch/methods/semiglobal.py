@@ -72,23 +72,23 @@ def winners(S, want_right):  # pragma: no cover - compiled
     right = np.full((H, W), np.nan, np.float32)
     for y in numba.prange(H):
         for x in range(W):
-            b = 0
+            row = S[y, x]
+            b, bv = 0, row[0]  # the running minimum in a register: the first of equal minima wins
             for d in range(1, D):
-                if S[y, x, d] < S[y, x, b]:
-                    b = d
+                v = row[d]
+                if v < bv:
+                    b, bv = d, v
             best[y, x] = b
-            c_best[y, x] = S[y, x, b]
-            c_prev[y, x] = S[y, x, b - 1] if b > 0 else np.inf
-            c_next[y, x] = S[y, x, b + 1] if b < D - 1 else np.inf
+            c_best[y, x] = bv
+            c_prev[y, x] = row[b - 1] if b > 0 else np.inf
+            c_next[y, x] = row[b + 1] if b < D - 1 else np.inf
         if want_right:
             for xr in range(W):
-                b = -1
-                for d in range(D):
-                    x = xr + d
-                    if x >= W:
-                        break
-                    if b < 0 or S[y, x, d] < S[y, xr + b, b]:
-                        b = d
+                b, bv = 0, S[y, xr, 0]
+                for d in range(1, min(D, W - xr)):
+                    v = S[y, xr + d, d]
+                    if v < bv:
+                        b, bv = d, v
                 right[y, xr] = b
     return best, c_prev, c_best, c_next, right
 

@@ -80,25 +80,24 @@ def memory_needed(h: int, w: int, ndisp: int, s_bytes: int = 2) -> int:
 @numba.njit(cache=True, inline="always")
 def _step(cost, prev, prev_min, out, p1, p2, ndisp):  # pragma: no cover - compiled
     """One recursion step for one pixel: out[d] = C + min(...) - min(prev); returns min(out)."""
-    best = np.int32(1 << 30)
-    for d in range(ndisp):
-        v = np.int32(prev[d])
-        if d > 0:
-            a = np.int32(prev[d - 1]) + p1
-            if a < v:
-                v = a
-        if d < ndisp - 1:
-            a = np.int32(prev[d + 1]) + p1
-            if a < v:
-                v = a
-        a = prev_min + p2
-        if a < v:
-            v = a
-        v = np.int32(cost[d]) + v - prev_min
+    jump = prev_min + p2
+    if ndisp == 1:
+        v = np.int32(cost[0]) + min(np.int32(prev[0]), jump) - prev_min
+        out[0] = v
+        return v
+    # the two ends apart, so that the loop over the inner disparities has no branch (it vectorises)
+    v = np.int32(cost[0]) + min(np.int32(prev[0]), np.int32(prev[1]) + p1, jump) - prev_min
+    out[0] = v
+    best = v
+    for d in range(1, ndisp - 1):
+        v = np.int32(cost[d]) + min(np.int32(prev[d]), min(np.int32(prev[d - 1]), np.int32(prev[d + 1])) + p1,
+                                    jump) - prev_min  # fmt: skip
         out[d] = v
-        if v < best:
-            best = v
-    return best
+        best = min(best, v)
+    last = ndisp - 1
+    v = np.int32(cost[last]) + min(np.int32(prev[last]), np.int32(prev[last - 1]) + p1, jump) - prev_min
+    out[last] = v
+    return min(best, v)
 
 
 @numba.njit(cache=True, parallel=True, nogil=True)
