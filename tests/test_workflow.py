@@ -298,9 +298,9 @@ def test_report_opens_on_the_results_in_a_browser(tiny_run, tmp_path):
     assert page.index("id='results'") < page.index("<section>") and "<script" not in page  # static, results first
     chromium = shutil.which("chromium") or shutil.which("chromium-browser")
     if chromium is None:
-        if os.environ.get("CI"):
-            raise AssertionError("CI must install chromium (.ci/run does: apt-get install chromium)")
-        pytest.skip("no chromium on this machine (apt-get install chromium)")
+        if os.environ.get("STEREOMATCH_REQUIRE_CHROMIUM"):
+            raise AssertionError("chromium was installed (.ci/run) but is not on PATH")
+        pytest.skip("no chromium on this machine (apt-get install chromium; .ci/run installs it)")
     probe = tmp_path / "report.html"
     probe.write_text(page.replace("</body>", PROBE + "</body>"))
     flags = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
