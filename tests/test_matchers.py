@@ -97,7 +97,8 @@ def test_deterministic_bitwise():
         pytest.param(dict(window=41), ValueError, "window=41: window larger than the 40x20 image", id="big_window"),
         pytest.param(dict(ndisp=0), ValueError, "ndisp must be an int in", id="ndisp0"),
         pytest.param(dict(ndisp=40), ValueError, r"width=40\), got 40", id="ndisp_width"),
-        pytest.param(dict(colour=True), KeyError, "unknown option", id="option"),
+        pytest.param(dict(colour_space="lab"), KeyError, "unknown option", id="option"),
+        pytest.param(dict(colour=True), ValueError, "colour must be a .left, right. pair", id="colour"),
     ],
 )
 def test_bad_input(kwargs, exc, msg):

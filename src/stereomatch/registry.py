@@ -644,7 +644,9 @@ def _run(left, right, method: str, cost: str, ndisp: int | None, options: Mappin
     cost_spec(cost)
     dmin, ndisp = disparity_search(ndisp, disparity_range, np.shape(left)[1] if np.ndim(left) == 2 else 0)
     left, right, ndisp = _check_pair(left, right, ndisp)
-    colour = _check_colour(colour, left.shape) if spec.colour else None  # the others match gray
+    colour = _check_colour(colour, left.shape)
+    if not spec.colour:  # a method that does not use colour matches the gray views
+        colour = None
     if dmin:  # search dmin .. dmax as 0 .. ndisp - 1 against the shifted right view
         right = _shift_right(right, dmin)
         colour = None if colour is None else (colour[0], _shift_right(colour[1], dmin))
