@@ -91,12 +91,16 @@ def test_fetch_cleans_staging_folders_of_a_killed_run(tmp_path):
     old = tmp_path / ".s.old.zz_12345"  # an old scene moved aside, then SIGKILL
     old.mkdir()
     (old / MARKER).write_text("{}")
-    empty = tmp_path / ".s.0000abcd"  # killed between mkdtemp and the marker
+    empty = tmp_path / ".s.0000abcd"  # killed between mkdtemp and the marker, a while ago
     empty.mkdir()
+    os.utime(empty, (1e9, 1e9))
+    young = tmp_path / ".s.0000beef"  # a concurrent fetch between its mkdtemp and its marker
+    young.mkdir()
     other = tmp_path / ".keep"  # not a staging name: untouched
     other.mkdir()
     datasets.fetch("synthetic", "slanted", tmp_path / "s", width=48, height=32, ndisp=8)
     assert not stale.exists() and not old.exists() and not empty.exists() and not unknown.exists() and other.exists()
+    assert young.is_dir()  # not taken from under a live fetch
     assert not (tmp_path / "s" / STAGING_MARKER).exists() and (tmp_path / "s" / MARKER).is_file()
 
 

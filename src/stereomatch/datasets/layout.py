@@ -225,7 +225,8 @@ def clean_stale(dest: Path) -> None:
     Only folders with the staging name pattern *and* the marker this tool wrote, whose owning
     process is gone, are removed (a concurrent fetch's live folder is not stale); an empty one
     (killed between ``mkdtemp`` and the marker) is removed with ``rmdir``, which cannot lose
-    anything. A user's folder of the same name is never touched.
+    anything, once it has stayed empty for :data:`STALE_EMPTY_AFTER` (a concurrent fetch's is
+    empty for an instant). A user's folder of the same name is never touched.
     """
     pattern = _stale_pattern(dest.name)
     for p in dest.parent.iterdir():
@@ -233,11 +234,23 @@ def clean_stale(dest: Path) -> None:
             continue
         if _ours(p):
             shutil.rmtree(p, ignore_errors=True)
-        elif not any(True for _ in p.iterdir()):
+        elif not any(True for _ in p.iterdir()) and _idle(p, STALE_EMPTY_AFTER):
             try:
                 p.rmdir()  # only if empty
             except OSError:
                 pass
+
+
+#: An empty staging folder is a concurrent fetch between ``mkdtemp`` and its marker until it
+#: has stayed empty this long (s); only then is it a killed one's.
+STALE_EMPTY_AFTER = 60.0
+
+
+def _idle(p: Path, seconds: float) -> bool:
+    try:
+        return time.time() - p.stat().st_mtime > seconds
+    except OSError:
+        return False
 
 
 def install(tmp: Path, dest: Path, origin: dict) -> Path:
