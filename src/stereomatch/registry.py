@@ -356,13 +356,15 @@ def band_height(h: int, bands: int, overlap: int) -> int:
     return max(hi - lo for lo, hi, _, _ in band_rows(h, bands, overlap))
 
 
-def _banded(run, left, right, bands: int, overlap: int):
-    """``run(left, right)`` (a map, or a (left, right) pair of maps) strip by strip, each strip's
-    own rows kept: rectified views match along rows, so a strip needs no other rows but the
-    ``overlap`` that the method's windows and vertical paths reach into."""
+def _banded(run, views, bands: int, overlap: int):
+    """``run(*views)`` (a map, or a (left, right) pair of maps) strip by strip, every view cut
+    into the same rows and each strip's own rows kept: rectified views match along rows, so a
+    strip needs no other rows but the ``overlap`` that the method's windows and vertical paths
+    reach into."""
     if bands <= 1:
-        return run(left, right)
-    parts = [(run(left[lo:hi], right[lo:hi]), lo, a, b) for lo, hi, a, b in band_rows(left.shape[0], bands, overlap)]
+        return run(*views)
+    rows = band_rows(views[0].shape[0], bands, overlap)
+    parts = [(run(*(v[lo:hi] for v in views)), lo, a, b) for lo, hi, a, b in rows]
     pair = isinstance(parts[0][0], tuple)
 
     def stitch(i):
@@ -661,19 +663,12 @@ def _run(left, right, method: str, cost: str, ndisp: int | None, options: Mappin
     wants_right = "lr_check" in values["refine"] or want_confidence
     bands, overlap = values["bands"], values["band_overlap"]
 
-    def method_map(fn, a, b, rgb=colour):
-        if not spec.colour:
-            return _banded(lambda x, y: fn(x, y, cost=bound, ndisp=ndisp, **own), a, b, bands, overlap)
-        if rgb is None:
-            return _banded(lambda x, y: fn(x, y, cost=bound, ndisp=ndisp, colour=None, **own), a, b, bands, overlap)
-        # the colour views ride along as extra channels of the strips
-        ga, gb = np.dstack([a, rgb[0]]), np.dstack([b, rgb[1]])
+    def method_map(fn, a, b, rgb=colour):  # the colour views, where the method reads them, strip alike
+        def strip(x, y, *c):
+            extra = {"colour": c or None} if spec.colour else {}
+            return fn(x, y, cost=bound, ndisp=ndisp, **extra, **own)
 
-        def strip(x, y):
-            return fn(np.ascontiguousarray(x[..., 0]), np.ascontiguousarray(y[..., 0]), cost=bound, ndisp=ndisp,
-                      colour=(np.ascontiguousarray(x[..., 1:]), np.ascontiguousarray(y[..., 1:])), **own)  # fmt: skip
-
-        return _banded(strip, ga, gb, bands, overlap)
+        return _banded(strip, [a, b, *(rgb or ())], bands, overlap)
 
     if wants_right and spec.match_both is not None:  # both maps from one computation
         disp, right_map = method_map(spec.match_both, left, right)
