@@ -12,22 +12,15 @@ this module only sets their defaults for this method and the pixel window of the
 
 from __future__ import annotations
 
-from ..costs import match_windowed
-from ..spec import MethodSpec, Option
+from ..spec import MethodSpec
+from .pixel_aggregated import OPTIONS, match_pixel_aggregated
 from .semiglobal import REFINE, REFINE_GRIDS
 
-OPTIONS = {
-    "window": Option(None, "window of the pixel cost before the crosses (odd; None: the cost's pixel window)",
-                     kind="window", unit="px"),
-    "subpixel": Option(True, "parabola refinement of the winner", kind="bool"),
-}  # fmt: skip
 
-
-def match_crossbased(left, right, *, cost, ndisp, window, subpixel):
-    """Cross-based local disparity; (H, W) float64 inputs, (H, W) float32 output (see
-    :func:`stereomatch.match`; the ``aggregation`` option is ``cbca`` by default here)."""
-    window = cost.spec.pixel_window if window is None else window
-    return match_windowed(left, right, ndisp, cost, windows=(window,), subpixel=subpixel)
+def match_crossbased(left, right, **kw):
+    """Cross-based local disparity (:func:`.pixel_aggregated.match_pixel_aggregated`; the
+    ``aggregation`` option is ``cbca`` by default here)."""
+    return match_pixel_aggregated(left, right, **kw)
 
 
 SPEC = MethodSpec(

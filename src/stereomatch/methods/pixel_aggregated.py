@@ -1,0 +1,22 @@
+"""What the local methods built from a pixel cost and an aggregation step share: their options
+and their match (the cost over its pixel window, each slice aggregated by the method's default
+``aggregation`` step, the winner with a sub-pixel parabola). Each method module sets only its
+step, its defaults and its tune space."""
+
+from __future__ import annotations
+
+from ..costs import match_windowed
+from ..spec import Option
+
+OPTIONS = {
+    "window": Option(None, "window of the pixel cost before the aggregation (odd; None: the cost's pixel window)",
+                     kind="window", unit="px"),
+    "subpixel": Option(True, "parabola refinement of the winner", kind="bool"),
+}  # fmt: skip
+
+
+def match_pixel_aggregated(left, right, *, cost, ndisp, window, subpixel):
+    """The pixel cost, aggregated by the bound cost's aggregation step, winner takes all; (H, W)
+    float64 inputs, (H, W) float32 output (see :func:`stereomatch.match`)."""
+    window = cost.spec.pixel_window if window is None else window
+    return match_windowed(left, right, ndisp, cost, windows=(window,), subpixel=subpixel)
