@@ -32,3 +32,15 @@ def plugin_site(root, package: str, entry_points: str, modules: dict[str, str]):
     for name, source in modules.items():
         (root / f"{name}.py").write_text(source)
     return root
+
+
+def zip_bytes(entries) -> bytes:
+    """A zip archive of ``(name, bytes)`` entries, in memory."""
+    import io as _io
+    import zipfile
+
+    buf = _io.BytesIO()
+    with zipfile.ZipFile(buf, "w") as zf:
+        for name, data in entries:
+            zf.writestr(name, data)
+    return buf.getvalue()

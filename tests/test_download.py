@@ -5,6 +5,7 @@ import zipfile
 
 import numpy as np
 import pytest
+from helpers import zip_bytes
 from loopback import Site
 
 from stereomatch import cli, datasets, io
@@ -72,11 +73,7 @@ def test_connection_refused_names_url(tmp_path):
 
 
 def _zip(entries):
-    buf = _io.BytesIO()
-    with zipfile.ZipFile(buf, "w") as zf:
-        for name, data in entries:
-            zf.writestr(name, data)
-    return buf.getvalue()
+    return zip_bytes(entries)
 
 
 @pytest.mark.parametrize("name", ["../evil.txt", "/abs/evil.txt", "a/../../evil.txt"])

@@ -77,11 +77,9 @@ def _download_doc(tmp_path, download: str):
 
 def _middeval3_site(site):
     """MiddEval3's two Q archives on a loopback server, holding Teddy (a generated scene)."""
-    import io as _io
-    import zipfile
-
     import cv2
     import numpy as np
+    from helpers import zip_bytes as zipped
 
     from stereomatch import datasets, io
 
@@ -89,13 +87,6 @@ def _middeval3_site(site):
 
     def png(a):
         return cv2.imencode(".png", a[:, :, ::-1] if a.ndim == 3 else a)[1].tobytes()
-
-    def zipped(entries):
-        buf = _io.BytesIO()
-        with zipfile.ZipFile(buf, "w") as zf:
-            for name, data in entries:
-                zf.writestr(name, data)
-        return buf.getvalue()
 
     root = "MiddEval3/trainingQ/Teddy/"
     pfm = b"Pf\n64 48\n-1\n" + np.ascontiguousarray(s.disp[::-1]).astype("<f4").tobytes()

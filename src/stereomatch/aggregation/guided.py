@@ -39,21 +39,28 @@ def _guide(left) -> np.ndarray:
     return g.mean(axis=0) if g.ndim == 3 else g
 
 
+def _filter(I, mean_I, denom, p, radius):
+    """The guided filter of slice ``p`` from the guide's terms (its window mean and variance +
+    eps), unclipped."""
+    mean_p = _box(p, radius)
+    a = (_box(I * p, radius) - mean_I * mean_p) / denom
+    return _box(a, radius) * I + _box(mean_p - a * mean_I, radius)
+
+
+def _guide_terms(I, radius, eps):
+    mean_I = _box(I, radius)
+    return mean_I, _box(I * I, radius) - mean_I * mean_I + np.float32(eps)
+
+
 def prepare(left, right, radius=9, eps=6.5):
     """The aggregation of :class:`~stereomatch.spec.AggregationSpec`: the guide's window means
     and variances once, then ``aggregate(d, C_d)`` per slice (four box filters)."""
     I = np.ascontiguousarray(_guide(left))
-    mean_I = _box(I, radius)
-    var_I = _box(I * I, radius) - mean_I * mean_I
-    denom = var_I + np.float32(eps)
+    mean_I, denom = _guide_terms(I, radius, eps)
 
     def aggregate(d, c):
         p = np.asarray(c, np.float32)
-        mean_p = _box(p, radius)
-        a = (_box(I * p, radius) - mean_I * mean_p) / denom
-        b = mean_p - a * mean_I
-        q = _box(a, radius) * I + _box(b, radius)
-        return np.clip(q, p.min(), p.max()).astype(np.float32)
+        return np.clip(_filter(I, mean_I, denom, p, radius), p.min(), p.max()).astype(np.float32)
 
     return aggregate
 
@@ -61,10 +68,7 @@ def prepare(left, right, radius=9, eps=6.5):
 def guided_filter(guide: np.ndarray, p: np.ndarray, radius: int, eps: float) -> np.ndarray:
     """One slice ``p`` (H, W) filtered with ``guide`` (H, W), unclipped: (H, W) float32."""
     I = np.ascontiguousarray(guide, np.float32)
-    p = np.ascontiguousarray(p, np.float32)
-    mean_I, mean_p = _box(I, radius), _box(p, radius)
-    a = (_box(I * p, radius) - mean_I * mean_p) / (_box(I * I, radius) - mean_I * mean_I + np.float32(eps))
-    return _box(a, radius) * I + _box(mean_p - a * mean_I, radius)
+    return _filter(I, *_guide_terms(I, radius, eps), np.ascontiguousarray(p, np.float32), radius)
 
 
 def guided_weights(guide: np.ndarray, radius: int, eps: float) -> np.ndarray:
