@@ -108,7 +108,9 @@ def main(argv=None) -> int:
         "nearest, times the width ratio); sgm-census at its shipped defaults, refinement included; each run a "
         "fresh process, peak = its VmHWM (interpreter and libraries included). Strips: `bands` horizontal "
         "strips matched one at a time, 32 rows of overlap each side (`band_overlap`), the refinement on the "
-        "stitched map.",
+        "stitched map. **In-sample:** Adirondack is one of the 21 scenes sgm-census's shipped defaults were "
+        "chosen on, so its bad-2 here flatters the method; the comparison of strips with the whole volume is "
+        "fair (same defaults on both sides).",
         "",
         "| geometry | ndisp | bands | bad-2 nonocc (%) | bad-1 (%) | avgerr (px) | s | peak (GiB) | "
         "model (GiB) | model time (s, over the cores) |",

@@ -209,7 +209,8 @@ def main(argv=None):
         f"### scikit-image Motorcycle ({left.shape[1]} x {left.shape[0]}, ndisp {ndisp})",
         "",
         "cv2.StereoSGBM: MODE_SGBM, block 5, P1 = 8·25, P2 = 32·25, disp12MaxDiff 1, uniqueness 10, speckle 100/2 "
-        "(its holes count as errors in bad-2).",
+        "(its holes count as errors in bad-2). **In-sample:** Motorcycle is one of the 21 scenes the shipped defaults "
+        "were chosen on (and PatchMatch's window and rounds were set with its speed in view).",
         "",
         "Seconds per megapixel and per gigadisparity (MiddEval3's time measures: s / (W·H / 10⁶) and "
         "s / (W·H·ndisp / 10⁹)).",

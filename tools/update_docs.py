@@ -105,7 +105,9 @@ def confidence_markdown(conf: dict) -> str:
              "5 % to 100 % (lower is better; the oracle ranks by the true error, so no measure can go below it). "
              "Columns at a share: the bad-2 of the most confident pixels kept at that share, mean over the test "
              "scenes. Δ vs left-right: the mean paired difference of AUC with its 95 % bootstrap interval, "
-             "resampling scene families.", ""]  # fmt: skip
+             "resampling scene families. The measures have no parameter fitted to data (the 5 px ambiguity window "
+             "was set a priori); the combinations themselves carry the README's **seen in design** caveat "
+             "(their grid centres and refinement chain were chosen with all 21 scenes in view).", ""]  # fmt: skip
     for split in conf["splits"]:
         recs = split["records"]
         lines += [f"### {split['name']} ({len(split['test'])} test scenes)", "",
@@ -142,7 +144,9 @@ def ablation_markdown(abl: dict) -> str:
              "chosen and with the step inserted after `lr_check` (the step's own options at their defaults). "
              "Means over the test scenes (non-occluded pixels, %; avgerr in px). Δ: the mean paired difference of "
              "bad-2 against the chain as chosen, its 95 % bootstrap interval resampling scene families, and the "
-             "exact sign-flip p over families (no multiplicity correction: each row is one planned comparison).",
+             "exact sign-flip p over families (no multiplicity correction: each row is one planned comparison). "
+             "planefit's knobs were set a priori on generated scenes; the chains as chosen carry the README's "
+             "**seen in design** caveat.",
              ""]  # fmt: skip
     for split in abl["splits"]:
         recs = split["records"]
