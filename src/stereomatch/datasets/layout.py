@@ -13,6 +13,7 @@ A scene folder holds
 
 from __future__ import annotations
 
+import errno
 import json
 import os
 import re
@@ -269,14 +270,21 @@ def install(tmp: Path, dest: Path, origin: dict) -> Path:
         os.chmod(f, io.default_mode())
     check_destination(dest)  # again: it may have changed while we downloaded
     _keep_users_files(dest, tmp, own)
-    old = None
-    if dest.exists():
-        old = Path(tempfile.mkdtemp(prefix=f".{dest.name}.old.", dir=dest.parent))
-        os.replace(dest, old)  # an empty folder or a marked scene (checked above)
-    os.replace(tmp, dest)
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)
-    return dest
+    for _ in range(8):  # a concurrent install of the same scene may put dest back between two moves
+        old = None
+        try:
+            if dest.exists():
+                old = Path(tempfile.mkdtemp(prefix=f".{dest.name}.old.", dir=dest.parent))
+                os.replace(dest, old)  # an empty folder or a marked scene (checked above)
+            os.replace(tmp, dest)
+            return dest
+        except OSError as exc:
+            if exc.errno not in (errno.ENOTEMPTY, errno.EEXIST, errno.ENOENT) or not tmp.is_dir():
+                raise
+        finally:
+            if old is not None:
+                shutil.rmtree(old, ignore_errors=True)
+    raise OSError(errno.EBUSY, f"{dest}: other fetches keep replacing it; try again")
 
 
 def _keep_users_files(dest: Path, tmp: Path, new_files: list[str]) -> None:
