@@ -106,6 +106,22 @@ def test_right_map_from_S_is_a_brute_force_right_view_evaluation(rng):
             assert right_map[y, xr] == best, (y, xr)
 
 
+@pytest.mark.parametrize("dtype", [np.uint16, np.uint32, np.float32])
+def test_volume_selection_on_ties_takes_the_first_minimum_for_both_views(rng, dtype):
+    """disparity.volume_winners on a volume of few levels (ties everywhere): the left winner and
+    the right map ``argmin_d S(xr + d, d)`` are the first of equal minima, as brute force finds."""
+    from stereomatch.disparity import volume_winners
+
+    S = rng.integers(0, 3, (5, 23, 7)).astype(dtype)
+    best, c_prev, c_best, c_next, right_map = volume_winners(S, True)
+    h, w, D = S.shape
+    for y in range(h):
+        for x in range(w):
+            assert best[y, x] == int(np.argmin(S[y, x])) and c_best[y, x] == S[y, x].min()
+            ds = [d for d in range(D) if x + d < w]
+            assert right_map[y, x] == min(ds, key=lambda d: (S[y, x + d, d], d)), (y, x)
+
+
 def test_without_the_lr_check_no_right_map_is_computed(monkeypatch):
     from stereomatch import disparity
 

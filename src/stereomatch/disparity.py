@@ -158,6 +158,8 @@ def volume_winners(S, want_right):  # pragma: no cover - compiled
     c_next = np.empty((H, W), np.float32)
     right = np.full((H, W), np.nan, np.float32)
     for y in numba.prange(H):
+        r_best = np.empty(W, S.dtype)  # the right pixels' running minima along this row
+        r_arg = np.zeros(W, np.int32)
         for x in range(W):
             row = S[y, x]
             bv = row[0]  # the minimum first (a reduction that vectorises), then its first index
@@ -170,14 +172,18 @@ def volume_winners(S, want_right):  # pragma: no cover - compiled
             c_best[y, x] = bv
             c_prev[y, x] = row[b - 1] if b > 0 else np.inf
             c_next[y, x] = row[b + 1] if b < D - 1 else np.inf
+            if want_right:
+                # S(x, d) is right pixel x - d's candidate d. Read while S's row streams by (not
+                # along the diagonals S(xr + d, d), a cache line per cell): for a right pixel the
+                # candidates arrive in increasing d, so a strict < keeps the first minimum.
+                r_best[x] = row[0]
+                for d in range(1, min(D, x + 1)):
+                    if row[d] < r_best[x - d]:
+                        r_best[x - d] = row[d]
+                        r_arg[x - d] = d
         if want_right:
             for xr in range(W):
-                b, bv = 0, S[y, xr, 0]
-                for d in range(1, min(D, W - xr)):
-                    v = S[y, xr + d, d]
-                    if v < bv:
-                        b, bv = d, v
-                right[y, xr] = b
+                right[y, xr] = r_arg[xr]
     return best, c_prev, c_best, c_next, right
 
 
