@@ -86,10 +86,10 @@ def test_the_memory_model_bounds_the_measured_peak(peaks, case):
     sizes, measured = peaks[json.dumps(case)]
     values = registry.check_options(method, opts, cost=cost)
     for (h, w, nd), got in zip(sizes, measured):
-        model = registry.memory_needed(method, values, h, w, nd)
+        model = registry.memory_needed(method, values, h, w, nd, cost)
         assert got <= model + SLACK, f"{method}-{cost} {opts} at {w}x{h}x{nd}: measured {got}, model {model}"
     (h, w, nd), got = sizes[-1], measured[-1]
-    model = registry.memory_needed(method, values, h, w, nd)
+    model = registry.memory_needed(method, values, h, w, nd, cost)
     assert model <= 8 * got + 8 * SLACK, f"a gross overestimate: measured {got}, model {model}"
 
 
@@ -109,3 +109,14 @@ def test_the_step_models_count_in_the_estimates():
     base = registry.check_options("bp", {}, cost="sad")
     assert registry.seconds_needed("bp", checked, 100, 200, 32) > 1.9 * registry.seconds_needed("bp", base, 100, 200,
                                                                                                 32)  # fmt: skip
+
+
+def test_sgm_model_counts_16_bit_sums_where_the_cost_fits_them():
+    """Census's path sums fit uint16 (semiglobal.quantisation), a continuous cost's do not: the
+    model given the cost counts 2 bytes per cell less for census; without a cost it assumes 4."""
+    h, w, nd = 500, 700, 64
+    census = registry.check_options("sgm", {}, cost="census")
+    sad = registry.check_options("sgm", {}, cost="sad")
+    assert (registry.memory_needed("sgm", census, h, w, nd)
+            - registry.memory_needed("sgm", census, h, w, nd, "census")) == 2 * h * w * nd  # fmt: skip
+    assert registry.memory_needed("sgm", sad, h, w, nd, "sad") == registry.memory_needed("sgm", sad, h, w, nd)

@@ -6,7 +6,7 @@ from pathlib import Path
 import pytest
 
 from stereomatch import cli, pipeline_config, plan
-from stereomatch.registry import method_spec
+from stereomatch.registry import check_options, memory_needed, method_spec
 
 SCHEMA = Path(__file__).resolve().parents[1] / "workflow" / "schemas" / "config.schema.yaml"
 
@@ -26,6 +26,9 @@ def test_estimate_counts_the_accepted_combinations():
     gd = 200 * 100 * 40 / 1e9 + 100 * 50 * 20 / 1e9
     assert est["per_method"]["gf"]["matcher_s"] == pytest.approx(method_spec("gf").seconds_per_gd * gd)
     assert est["wall_s"] == pytest.approx(est["core_s"] / 2) and est["core_s"] > est["matcher_s"] > 0
+    # the largest job's peak: the method's memory model with its steps, plus the interpreter
+    v = check_options("bm", pipeline_config.job_options(cfg, "bm", "census"), cost="census")
+    assert est["per_method"]["bm"]["peak_bytes"] == memory_needed("bm", v, 100, 200, 40, "census") + plan.PROCESS_BYTES
 
 
 def test_merge_like_snakemake():
@@ -39,6 +42,7 @@ def test_cli_plan(tmp_path, capsys):
     assert cli.main(["plan", "--configfile", str(tmp_path / "c.yaml"), "--base", "none", "--schema", str(SCHEMA)]) == 0
     out = capsys.readouterr().out
     assert "1 scenes, 3 maps" in out and "| bp | 3 |" in out and "estimated wall time" in out
+    assert "peak memory of its largest job" in out and re.search(r"\| bp \| 3 \| [^|]+ \| [0-9.]+ MiB \|", out)
     (tmp_path / "bad.yaml").write_text("scenes: [\n")
     assert cli.main(["plan", "--configfile", str(tmp_path / "bad.yaml"), "--schema", str(SCHEMA)]) == 2
     assert "bad.yaml: not a readable YAML config" in capsys.readouterr().err

@@ -281,7 +281,7 @@ def _check_sizes(cfg: Mapping, scenes: Mapping, errors: list) -> None:
             continue
         for m, c in combinations(cfg):
             try:  # the method with the steps and options its jobs run with
-                need = memory_needed(m, check_options(m, job_options(cfg, m, c), cost=c), h, w, nd)
+                need = memory_needed(m, check_options(m, job_options(cfg, m, c), cost=c), h, w, nd, c)
             except (KeyError, ValueError):
                 continue  # reported by the option check
             if need > budget:

@@ -113,15 +113,19 @@ def protocol_combinations() -> list[str]:
 _MATCH_BYTES_PER_PIXEL = 24
 
 
-def memory_needed(method: str, values: Mapping[str, Any], h: int, w: int, ndisp: int) -> int:
+def memory_needed(method: str, values: Mapping[str, Any], h: int, w: int, ndisp: int,
+                  cost: str | None = None) -> int:  # fmt: skip
     """Peak bytes of :func:`match` with the checked option ``values`` (:func:`check_options`) on
     an (h, w) pair: the method's model with the options it reads, its aggregation step's, the
     largest refinement step's, and the map's own. An upper bound (a test holds it against the
     measured peak of fresh processes): the budget check, ``stereomatch plan`` and Snakemake's
-    ``mem_mb`` use it."""
+    ``mem_mb`` use it. ``cost`` (the cost's name) tightens the bound of a method whose model
+    depends on the cost (SGM's 16-bit sums for census); without it the model assumes the
+    largest."""
     spec = method_spec(method)
     hs = band_height(h, values.get("bands", 1), values.get("band_overlap", 0))  # the rows one method call sees
-    need = spec.memory_of(hs, w, ndisp, values)
+    bound = bind_cost(cost, values) if cost is not None and "cost" in spec.memory_options else None
+    need = spec.memory_of(hs, w, ndisp, values, bound)
     if values.get("aggregation", "none") != "none":
         need += aggregation_spec(values["aggregation"]).memory(hs, w)
     steps = [refinement_spec(r) for r in values.get("refine", ())]
@@ -129,15 +133,18 @@ def memory_needed(method: str, values: Mapping[str, Any], h: int, w: int, ndisp:
     return int(need + _MATCH_BYTES_PER_PIXEL * h * w)
 
 
-def seconds_needed(method: str, values: Mapping[str, Any], h: int, w: int, ndisp: int) -> float:
+def seconds_needed(method: str, values: Mapping[str, Any], h: int, w: int, ndisp: int,
+                   cost: str | None = None) -> float:  # fmt: skip
     """Estimated seconds of :func:`match` on one core of the reference machine: the method's
-    model, its aggregation step per slice cell, and each refinement step (a second run of the
-    method and its aggregation for a right map it cannot give from one computation, a stream of
-    the slices for a step that reads costs)."""
+    model (with ``cost``'s rate where the method's depends on the cost), its aggregation step
+    per slice cell, and each refinement step (a second run of the method and its aggregation
+    for a right map it cannot give from one computation, a stream of the slices for a step that
+    reads costs)."""
     spec = method_spec(method)
     gd = h * w * ndisp / 1e9
     agg = values.get("aggregation", "none")
-    per_run = spec.estimate_seconds(h, w, ndisp) + (aggregation_spec(agg).seconds_per_gd * gd if agg != "none" else 0)
+    per_run = spec.estimate_seconds(h, w, ndisp, cost)
+    per_run += aggregation_spec(agg).seconds_per_gd * gd if agg != "none" else 0
     strips = band_rows(h, values.get("bands", 1), values.get("band_overlap", 0))
     per_run *= sum(hi - lo for lo, hi, _, _ in strips) / h  # the overlapping rows are matched twice
     total = per_run
@@ -321,7 +328,7 @@ def _run(left, right, method: str, cost: str, ndisp: int | None, options: Mappin
     if "memory_budget" not in spec.options:  # the methods with a budget option check it themselves
         from .memory import check_budget
 
-        check_budget(method, left.shape, ndisp, memory_needed(method, values, *left.shape, ndisp), None)
+        check_budget(method, left.shape, ndisp, memory_needed(method, values, *left.shape, ndisp, cost), None)
     own = {k: values[k] for k in spec.options}
     right_map = None
     wants_right = "lr_check" in values["refine"] or want_confidence

@@ -400,10 +400,16 @@ class MethodSpec:
         passed (HOG's descriptor length depends on its bins and block). The steps' memory is
         added by :func:`stereomatch.registry.memory_needed`.
     memory_options : tuple of str
-        The options ``memory`` reads.
-    seconds_per_gd : float
+        The options ``memory`` reads; ``"cost"`` passes the bound cost (:class:`Cost`, or None
+        where the caller names no cost), for a model that depends on it (SGM's path sums fit
+        16 bits for census, not for a continuous cost).
+    seconds_per_gd : float or mapping
         Runtime per 1e9 H W ndisp on one core of the reference machine (2-core x86-64), for
-        estimates and Snakemake's ``runtime``.
+        estimates and Snakemake's ``runtime``; a mapping cost -> value with a ``"*"`` value for
+        any other cost where it depends on the cost (SGM's census volume is integer throughout).
+    seconds_per_mp : float
+        Runtime per megapixel of each run besides the per-cell part (the cost's codes or
+        features, the winners' maps): what dominates at a small ``ndisp``.
     check : callable, optional
         ``check(options, cost_name, prefix) -> None``: checks between options (raise
         ``OptionError`` naming ``<prefix>.<key>``); ``cost_name`` may be None.
@@ -452,8 +458,9 @@ class MethodSpec:
     match: Callable[..., np.ndarray]
     options: Mapping[str, Option]
     memory: Callable[..., int]
-    seconds_per_gd: float
+    seconds_per_gd: float | Mapping[str, float]
     costs: Any = "any"
+    seconds_per_mp: float = 0.0
     memory_options: tuple[str, ...] = ()
     check: Callable[[dict, str | None, str], None] | None = None
     match_both: Callable[..., tuple[np.ndarray, np.ndarray]] | None = None
@@ -485,11 +492,19 @@ class MethodSpec:
             return cost.features and cost.slices is not None
         return cost.name in self.costs
 
-    def memory_of(self, h: int, w: int, ndisp: int, values: Mapping[str, Any] | None = None) -> int:
-        """:attr:`memory` with the options it reads (their defaults where ``values`` lacks them)."""
-        own = {k: (values or {}).get(k, self.options[k].default) for k in self.memory_options}
+    def memory_of(self, h: int, w: int, ndisp: int, values: Mapping[str, Any] | None = None,
+                  cost: Cost | None = None) -> int:  # fmt: skip
+        """:attr:`memory` with the options it reads (their defaults where ``values`` lacks them)
+        and, where ``memory_options`` names ``"cost"``, the bound ``cost`` (None: not known)."""
+        own = {k: (values or {}).get(k, self.options[k].default) for k in self.memory_options if k != "cost"}
+        if "cost" in self.memory_options:
+            own["cost"] = cost
         return int(self.memory(h, w, ndisp, **own))
 
-    def estimate_seconds(self, h: int, w: int, ndisp: int) -> float:
-        """Estimated matcher seconds on one core for an (h, w) pair and ``ndisp`` disparities."""
-        return self.seconds_per_gd * h * w * ndisp / 1e9
+    def estimate_seconds(self, h: int, w: int, ndisp: int, cost: str | None = None) -> float:
+        """Estimated matcher seconds on one core for an (h, w) pair, ``ndisp`` disparities and
+        ``cost`` (None: the ``"*"`` rate of a per-cost :attr:`seconds_per_gd`)."""
+        rate = self.seconds_per_gd
+        if isinstance(rate, Mapping):
+            rate = rate.get(cost, rate["*"])
+        return rate * h * w * ndisp / 1e9 + self.seconds_per_mp * h * w / 1e6

@@ -135,7 +135,7 @@ def match_mem_mb(method):
     def mem_mb(wildcards, input):
         h, w, nd = _working_size(wildcards, input.get("pair"))
         need = registry.memory_needed(
-            method, _job_values(method, wildcards.cost), h, w, nd
+            method, _job_values(method, wildcards.cost), h, w, nd, wildcards.cost
         )
         return int(400 + 1.25 * need / 2**20)
 
@@ -149,7 +149,7 @@ def match_runtime(method):
     def runtime(wildcards, input):
         h, w, nd = _working_size(wildcards, input.get("pair"))
         secs = registry.seconds_needed(
-            method, _job_values(method, wildcards.cost), h, w, nd
+            method, _job_values(method, wildcards.cost), h, w, nd, wildcards.cost
         )
         return int(2 + math.ceil(2 * secs / 60))
 

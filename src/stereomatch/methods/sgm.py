@@ -246,11 +246,20 @@ def sgm_volume(left, right, *, cost, ndisp, paths, P1, P2, p2_adapt, p2_gamma, w
     return S, scale
 
 
+def _sum_bytes(cost, paths, P1, P2, p1_rel, p2_rel) -> int:
+    """Bytes of one path sum S: 2 where the sums of ``cost`` fit uint16 (:func:`.semiglobal.quantisation`)."""
+    return 2 if quantisation(cost, penalties(cost, P1, P2, p1_rel, p2_rel)[1], paths)[1] else 4
+
+
+def _model(h, w, ndisp, cost=None, paths=8, P1=None, P2=None, p1_rel=None, p2_rel=None):
+    """The memory model with the sums' width of ``cost`` (None, a cost not known: uint32)."""
+    return memory_needed(h, w, ndisp, 4 if cost is None else _sum_bytes(cost, paths, P1, P2, p1_rel, p2_rel))
+
+
 def _match(left, right, want_right, *, cost, ndisp, paths, P1, P2, p1_rel, p2_rel, p2_adapt, p2_gamma, window,
            subpixel, memory_budget, reference):  # fmt: skip
     h, w = left.shape
-    _, fits_uint16 = quantisation(cost, penalties(cost, P1, P2, p1_rel, p2_rel)[1], paths)
-    return run_budgeted("sgm", (h, w), ndisp, memory_needed(h, w, ndisp, 2 if fits_uint16 else 4), memory_budget,
+    return run_budgeted("sgm", (h, w), ndisp, _model(h, w, ndisp, cost, paths, P1, P2, p1_rel, p2_rel), memory_budget,
                     lambda: sgm_volume(left, right, cost=cost, ndisp=ndisp, paths=paths, P1=P1, P2=P2, p1_rel=p1_rel,
                                        p2_rel=p2_rel, p2_adapt=p2_adapt, p2_gamma=p2_gamma, window=window,
                                        reference=reference),
@@ -286,8 +295,15 @@ SPEC = MethodSpec(
     match_both=match_sgm_both,
     options=OPTIONS,
     check=_check,
-    memory=lambda h, w, ndisp: memory_needed(h, w, ndisp, 4),  # uint32 sums: any cost but an integer one
-    seconds_per_gd=12.0,
+    memory=_model,  # uint16 sums where the cost's fit (census), else uint32
+    memory_options=("cost", "paths", "P1", "P2", "p1_rel", "p2_rel"),
+    # measured (core-s, 2-core reference machine, without refinement; its speed varies 2x
+    # between runs): census 2.9-6.6 per GD on 2990 x 316 strips at ndisp 800 (the median of ten
+    # full-geometry runs, benchmarks/bench_fullsize.py, fits 6), most of the spread first-touch
+    # page faults of the fresh volumes (~0.5 core-s per GB); 5-11 at Motorcycle's ndisp 70, where
+    # a per-pixel part (codes, maps) weighs; sad 12-16 per GD
+    seconds_per_gd={"census": 6.0, "*": 12.0},
+    seconds_per_mp=0.3,
     post_defaults={"refine": REFINE},
     # P1 and P2: fractions of the cost's declared range (semiglobal.PENALTIES), paths and p2_gamma
     # per cost (_SGM_OWN_DEFAULTS); the grids a quarter to 4x each cost's sealed centre (GRID_CENTRES)

@@ -134,4 +134,5 @@ SPEC = RefinementSpec(
     # the 0.3 spellings, deprecated
     legacy={"fill_directions": "directions"},
     order=4,
+    seconds_per_mp=0.05,  # measured <= 0.01 core-s/MP
 )

@@ -129,4 +129,5 @@ SPEC = RefinementSpec(
     # the 0.3 spellings, deprecated
     legacy={"lr_threshold": "threshold"},
     order=1,
+    seconds_per_mp=0.3,  # the right map from the sums and the classification, measured 0.33 core-s/MP at 1436 x 992
 )

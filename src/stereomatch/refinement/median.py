@@ -100,4 +100,5 @@ SPEC = RefinementSpec(
     # the 0.3 spellings, deprecated
     legacy={"median_size": "size"},
     order=6,
+    seconds_per_mp=0.05,  # measured <= 0.02 core-s/MP
 )

@@ -62,4 +62,5 @@ SPEC = RefinementSpec(
     # the 0.3 spellings, deprecated
     legacy={"speckle_size": "size", "speckle_range": "range"},
     order=2,
+    seconds_per_mp=0.05,  # measured <= 0.01 core-s/MP
 )

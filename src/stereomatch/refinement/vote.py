@@ -159,4 +159,5 @@ SPEC = RefinementSpec(
         "vote_iterations": "iterations",
     },
     order=3,
+    seconds_per_mp=0.8,  # measured 0.79 core-s/MP at 1436 x 992 (0.26 at Motorcycle's shorter arms)
 )
