@@ -2,14 +2,14 @@
 
 From each method's resource model (:attr:`stereomatch.spec.MethodSpec.seconds_per_gd`, core
 seconds per 1e9 H·W·ndisp, with the steps' models: :func:`stereomatch.registry.seconds_needed`;
-its memory: :func:`stereomatch.registry.memory_needed`) and the scenes' working sizes
-(generated scenes: their configured size; downloaded ones: the dataset's largest full size
-times the scale, so the estimate errs high), plus the fixed cost of a job measured on the
-2-core reference machine (``make bench-pipeline``): :data:`MATCH_JOB_S` per match job, :data:`SCORE_JOB_S` per scoring job (one per
-scene x method), :data:`SCENE_JOB_S` per scene (fetch, preprocess), :data:`AGGREGATE_S` for the
-start and for the tables and figures at the end. Jobs forked from the workflow's worker (the
-default) cost a tenth of jobs in fresh processes (``worker: false``, or a cluster:
-:data:`PROCESS_COSTS`).
+its memory: :func:`stereomatch.registry.memory_needed`) and the scenes' working sizes (generated
+scenes: their configured size; downloaded ones: the dataset's largest full size times the scale,
+so the estimate errs high), plus the fixed cost of a job measured on the 2-core reference
+machine (``make bench-pipeline``): :data:`MATCH_JOB_S` per match job, :data:`SCORE_JOB_S` per
+scoring job (one per scene x method), :data:`SCENE_JOB_S` per scene (fetch, preprocess),
+:data:`AGGREGATE_S` for the start and for the tables and figures at the end. Jobs forked from
+the workflow's worker (the default) cost a tenth of jobs in fresh processes (``worker: false``,
+or a cluster: :data:`PROCESS_COSTS`).
 """
 
 from __future__ import annotations
