@@ -74,17 +74,37 @@ def test_parallel_wavefront_equals_the_sequential_kernel_bit_for_bit(rng, direct
         assert 0 in (a, b)  # the diagonal directions: a whole row or column at a time
 
 
+@pytest.mark.parametrize("direction", [d for d in mgm.DIRECTIONS if 0 in d])
+@pytest.mark.parametrize("tile", [1, 5, 8, 64])
+def test_tiled_axis_paths_equal_the_sequential_kernel_bit_for_bit(rng, direction, tile):
+    """An axis direction tile by tile (tiles that do and do not divide the image, one pixel,
+    one tile for all): the same L and S as pixel after pixel."""
+    C = rng.integers(0, 3000, (23, 37, 9)).astype(np.uint16)
+    img = rng.uniform(0, 255, (23, 37)).astype(np.float32)
+    dx, dy = direction
+    args = (np.int32(90), np.int32(700), np.float32(16.0), True)
+    seq, par = np.empty(C.shape, np.int32), np.full(C.shape, -1, np.int32)
+    s_seq, s_par = (np.full(C.shape, 7, np.uint32) for _ in range(2))
+    order = mgm.scan(dx, dy, 23, 37)
+    mgm._path(C, img, seq, s_seq, dx, dy, *order, *args)
+    mgm._path_tiles(C, img, par, s_par, dx, dy, *mgm.wavefront(dx, dy), *order, tile, *args)
+    np.testing.assert_array_equal(par, seq)
+    np.testing.assert_array_equal(s_par, s_seq)
+
+
 @pytest.mark.parametrize("paths", [4, 8])
-def test_kernel_matches_the_reference(paths):
+@pytest.mark.parametrize("cost", ["census", "sad"])  # 16-bit L and S; 32-bit
+def test_kernel_matches_the_reference(paths, cost):
     from helpers import scene
 
     from stereomatch.registry import bind_cost
 
     left, right, *_, nd = scene("occlusion", w=40, h=24, ndisp=8)
-    kw = dict(cost=bind_cost("census", {}), ndisp=nd, paths=paths, P1=None, P2=None, p1_rel=None, p2_rel=None,
+    kw = dict(cost=bind_cost(cost, {}), ndisp=nd, paths=paths, P1=None, P2=None, p1_rel=None, p2_rel=None,
               p2_adapt=True, p2_gamma=16.0, window=None)  # fmt: skip
     S, _ = mgm.mgm_volume(left, right, **kw)
     R, _ = mgm.mgm_volume(left, right, reference=True, **kw)
+    assert S.dtype == (np.uint16 if cost == "census" else np.uint32)
     np.testing.assert_array_equal(S.astype(np.int64), R)
 
 

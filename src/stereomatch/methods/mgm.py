@@ -17,11 +17,14 @@ cost per pixel. Integer arithmetic throughout (the half is a floor division), so
 kernel and the numpy reference :func:`path_reference` agree exactly.
 
 Order: the predecessors of a pixel must come first. :func:`_path` walks the pixels one after
-another (rows or columns in :func:`scan` order); :func:`_path_wavefront`, which the method runs,
-takes one wavefront ``a x + b y = t`` at a time (:func:`wavefront`: a whole row for the diagonal
-directions, an anti-diagonal for the axis ones) and its pixels in parallel — the same recursion
-on the same values, so the same volume bit for bit (tests/test_mgm.py).
-Storage: C (uint16), one direction's L (int32) and S (uint32): 10 bytes per cell.
+another (rows or columns in :func:`scan` order); :func:`_path_wavefront`, which the method runs
+for the diagonal directions, takes one wavefront ``a x + b y = t`` at a time (:func:`wavefront`:
+a whole row or column there) and its pixels in parallel; :func:`_path_tiles`, for the axis
+directions (whose wavefronts are anti-diagonals, a barrier per pixel diagonal), takes a tile
+anti-diagonal at a time and each tile's pixels in scan order — the same recursion on the same
+values, so the same volume bit for bit (tests/test_mgm.py).
+Storage: C (uint16), one direction's L and S: uint16 each where the path sums fit 16 bits (census;
+:func:`.semiglobal.sums_fit_uint16`), else int32 and uint32: 6 or 10 bytes per cell.
 """
 
 from __future__ import annotations
@@ -44,9 +47,16 @@ def _check(values, cost, prefix):
     sg.check_penalties(values, prefix)
 
 
-def memory_needed(h: int, w: int, ndisp: int) -> int:
-    """Peak bytes: C (uint16), one direction's L (int32), S (uint32), images and maps."""
-    return 10 * h * w * ndisp + 40 * h * w
+def memory_needed(h: int, w: int, ndisp: int, narrow: bool = False) -> int:
+    """Peak bytes: C (uint16), one direction's L and S (uint16 each where the cost's path sums
+    fit, ``narrow``: :func:`.semiglobal.sums_fit_uint16`; else int32 and uint32), images and maps."""
+    return (6 if narrow else 10) * h * w * ndisp + 40 * h * w
+
+
+def _model(h, w, ndisp, cost=None, paths=8, P1=None, P2=None, p1_rel=None, p2_rel=None):
+    """The memory model with the sums' width of ``cost`` (None, a cost not known: the wide one)."""
+    return memory_needed(h, w, ndisp, cost is not None and sg.sums_fit_uint16(SPEC, cost, paths, P1, P2, p1_rel,
+                                                                             p2_rel))  # fmt: skip
 
 
 def perpendicular(dx: int, dy: int) -> tuple[int, int]:
@@ -72,58 +82,61 @@ def scan(dx: int, dy: int, h: int, w: int):
 
 
 @numba.njit(cache=True, inline="always")
-def _term(prev, prev_min, d, p1, p2, ndisp):  # pragma: no cover - compiled
-    """One predecessor's term at d: min(L(d), L(d ± 1) + P1, min L + P2) - min L (int32)."""
-    v = prev[d]
-    if d > 0 and prev[d - 1] + p1 < v:
-        v = prev[d - 1] + p1
-    if d < ndisp - 1 and prev[d + 1] + p1 < v:
-        v = prev[d + 1] + p1
-    if prev_min + p2 < v:
-        v = prev_min + p2
-    return v - prev_min
+def _step2(cost, la, ma, qa, lb, mb, qb, out, acc, p1, ndisp):  # pragma: no cover - compiled
+    """One step from both predecessors: out[d] = C + (t_a(d) + t_b(d)) // 2 with each term
+    t(d) = min(L(d), L(d ± 1) + P1, min L + P2') - min L (P2' that predecessor's adapted P2),
+    added to ``acc``; returns min(out). The two ends apart, so that the loop over the inner
+    disparities has no branch (it vectorises)."""
+    ja, jb = ma + qa, mb + qb
+    if ndisp == 1:
+        v = np.int32(cost[0]) + ((min(la[0], ja) - ma + min(lb[0], jb) - mb) >> 1)
+        out[0] = v
+        acc[0] += v
+        return v
+    ta = min(la[0], la[1] + p1, ja) - ma
+    tb = min(lb[0], lb[1] + p1, jb) - mb
+    v = np.int32(cost[0]) + ((ta + tb) >> 1)
+    out[0] = v
+    acc[0] += v
+    best = v
+    for d in range(1, ndisp - 1):
+        ta = min(la[d], min(la[d - 1], la[d + 1]) + p1, ja) - ma
+        tb = min(lb[d], min(lb[d - 1], lb[d + 1]) + p1, jb) - mb
+        v = np.int32(cost[d]) + ((ta + tb) >> 1)
+        out[d] = v
+        acc[d] += v
+        best = min(best, v)
+    e = ndisp - 1
+    ta = min(la[e], la[e - 1] + p1, ja) - ma
+    tb = min(lb[e], lb[e - 1] + p1, jb) - mb
+    v = np.int32(cost[e]) + ((ta + tb) >> 1)
+    out[e] = v
+    acc[e] += v
+    return min(best, v)
 
 
 @numba.njit(cache=True, inline="always")
 def _pixel(C, img, L, S, mins, x, y, dx, dy, p1, p2, gamma, adapt):  # pragma: no cover - compiled
     """L_r(y, x, :) and its minimum from the two predecessors (already computed), added to S
-    (no separate pass over the volume per direction). int32 arithmetic: every value is below
-    the int32 L holds (C < 2**16 plus terms below P2)."""
+    (no separate pass over the volume per direction); one predecessor inside the image counts
+    whole (SGM's step), none leaves L = C. int32 arithmetic: every value is below the int32 L
+    holds (C < 2**16 plus terms below P2)."""
     H, W, D = C.shape
     px, py = -dy, dx
     ax, ay, bx, by = x - dx, y - dy, x - px, y - py
     has_a = 0 <= ax < W and 0 <= ay < H
     has_b = 0 <= bx < W and 0 <= by < H
     cost, out, acc = C[y, x], L[y, x], S[y, x]
-    best = np.int32(1 << 30)
     if has_a and has_b:
-        la, lb, ma, mb = L[ay, ax], L[by, bx], mins[ay, ax], mins[by, bx]
         qa = np.int32(sg.penalty2(p1, p2, gamma, adapt, img[y, x], img[ay, ax]))
         qb = np.int32(sg.penalty2(p1, p2, gamma, adapt, img[y, x], img[by, bx]))
-        for d in range(D):
-            v = np.int32(cost[d]) + ((_term(la, ma, d, p1, qa, D) + _term(lb, mb, d, p1, qb, D)) >> 1)
-            out[d] = v
-            acc[d] += v
-            if v < best:
-                best = v
+        mins[y, x] = _step2(cost, L[ay, ax], mins[ay, ax], qa, L[by, bx], mins[by, bx], qb, out, acc, p1, D)
     elif has_a or has_b:
         qx, qy = (ax, ay) if has_a else (bx, by)
-        la, ma = L[qy, qx], mins[qy, qx]
-        qa = np.int32(sg.penalty2(p1, p2, gamma, adapt, img[y, x], img[qy, qx]))
-        for d in range(D):
-            v = np.int32(cost[d]) + _term(la, ma, d, p1, qa, D)
-            out[d] = v
-            acc[d] += v
-            if v < best:
-                best = v
+        q = np.int32(sg.penalty2(p1, p2, gamma, adapt, img[y, x], img[qy, qx]))
+        mins[y, x] = sg.path_step(cost, L[qy, qx], mins[qy, qx], out, acc, p1, q, D)
     else:
-        for d in range(D):
-            v = np.int32(cost[d])
-            out[d] = v
-            acc[d] += v
-            if v < best:
-                best = v
-    mins[y, x] = best
+        mins[y, x] = sg.path_start(cost, out, acc, D)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -138,6 +151,10 @@ def _path(C, img, L, S, dx, dy, row_major, so, si, p1, p2, gamma, adapt):  # pra
             i = b if si > 0 else n_in - 1 - b
             y, x = (o, i) if row_major else (i, o)
             _pixel(C, img, L, S, mins, x, y, dx, dy, p1, p2, gamma, adapt)
+
+
+#: Side of the tiles of :func:`_path_tiles`, px (the result does not depend on it).
+TILE = 32
 
 
 def wavefront(dx: int, dy: int) -> tuple[int, int]:
@@ -175,6 +192,39 @@ def _path_wavefront(C, img, L, S, dx, dy, a, b, p1, p2, gamma, adapt):  # pragma
                 x = t * a  # b = 0, a = ±1
             if 0 <= x < W and 0 <= y < H:
                 _pixel(C, img, L, S, mins, x, y, dx, dy, p1, p2, gamma, adapt)
+
+
+@numba.njit(cache=True, parallel=True, nogil=True)
+def _path_tiles(C, img, L, S, dx, dy, a, b, row_major, so, si, tile, p1, p2, gamma, adapt):  # pragma: no cover
+    """One axis direction, tile after tile: the image cut into ``tile`` x ``tile`` squares taken a
+    tile anti-diagonal ``a tx + b ty = t`` at a time, its tiles in parallel, each tile's pixels in
+    the :func:`scan` order. An axis direction's two predecessors are a row and a column
+    neighbour, so each lies in the same tile (earlier in the scan) or in a tile of a smaller t:
+    the same L bit for bit as :func:`_path`, with one barrier per tile anti-diagonal instead of
+    one per pixel anti-diagonal (what stalls beside another process)."""
+    H, W, D = C.shape
+    mins = np.empty((H, W), np.int32)
+    TX, TY = -(-W // tile), -(-H // tile)
+    t0 = min(0, a * (TX - 1)) + min(0, b * (TY - 1))
+    t1 = max(0, a * (TX - 1)) + max(0, b * (TY - 1))
+    for t in range(t0, t1 + 1):
+        for k in numba.prange(TX):
+            tx = np.int64(k)  # prange's index is unsigned: mixed with signed ints it would turn float
+            ty = (t - a * tx) * b  # b = ±1
+            if ty < 0 or ty >= TY:
+                continue
+            y0, y1 = ty * tile, min(H, (ty + 1) * tile)
+            x0, x1 = tx * tile, min(W, (tx + 1) * tile)
+            n_out, n_in = (y1 - y0, x1 - x0) if row_major else (x1 - x0, y1 - y0)
+            for o in range(n_out):
+                for i in range(n_in):
+                    if row_major:
+                        y = y0 + o if so > 0 else y1 - 1 - o
+                        x = x0 + i if si > 0 else x1 - 1 - i
+                    else:
+                        x = x0 + o if so > 0 else x1 - 1 - o
+                        y = y0 + i if si > 0 else y1 - 1 - i
+                    _pixel(C, img, L, S, mins, x, y, dx, dy, p1, p2, gamma, adapt)
 
 
 def path_reference(C, img, dx, dy, p1, p2, gamma, adapt):
@@ -215,26 +265,32 @@ def mgm_volume(left, right, *, cost, ndisp, paths, P1, P2, p1_rel, p2_rel, p2_ad
                reference=False):  # fmt: skip
     """The aggregated volume S (H, W, D; uint32, or int64 with ``reference``) and the scale."""
     p1, p2 = sg.penalties(SPEC, cost, P1, P2, p1_rel, p2_rel)
-    levels, _ = sg.quantisation(cost, p2, paths)
+    levels, narrow = sg.quantisation(cost, p2, paths)
     window = cost.spec.pixel_window if window is None else window
     C, scale = sg.quantised_volume(left, right, ndisp, cost, window, levels)
     q1, q2 = int(round(p1 * scale)), int(round(p2 * scale))
     img = np.ascontiguousarray(left, np.float32)
-    S = np.zeros(C.shape, np.int64 if reference else np.uint32)
-    L = None if reference else np.empty(C.shape, np.int32)
+    # L and S in uint16 where every sum fits (census): half the bytes each path moves
+    S = np.zeros(C.shape, np.int64 if reference else (np.uint16 if narrow else np.uint32))
+    L = None if reference else np.empty(C.shape, np.uint16 if narrow else np.int32)
     for dx, dy in DIRECTIONS[:paths]:
         if reference:
             S += path_reference(C, img, dx, dy, q1, q2, float(p2_gamma), p2_adapt)
             continue
         a, b = wavefront(dx, dy)
-        _path_wavefront(C, img, L, S, dx, dy, a, b, np.int32(q1), np.int32(q2), np.float32(p2_gamma), p2_adapt)
+        pen = (np.int32(q1), np.int32(q2), np.float32(p2_gamma), p2_adapt)
+        if dx == 0 or dy == 0:  # an axis direction: tiles, a barrier per tile anti-diagonal
+            _path_tiles(C, img, L, S, dx, dy, a, b, *scan(dx, dy, *C.shape[:2]), TILE, *pen)
+        else:  # a diagonal one: its wavefronts are whole rows or columns
+            _path_wavefront(C, img, L, S, dx, dy, a, b, *pen)
     return S, scale
 
 
 def _match(left, right, want_right, *, cost, ndisp, paths, P1, P2, p1_rel, p2_rel, p2_adapt, p2_gamma, window,
            subpixel, memory_budget, reference):  # fmt: skip
     h, w = left.shape
-    return sg.run_budgeted("mgm", (h, w), ndisp, memory_needed(h, w, ndisp), memory_budget,
+    need = _model(h, w, ndisp, cost, paths, P1, P2, p1_rel, p2_rel)
+    return sg.run_budgeted("mgm", (h, w), ndisp, need, memory_budget,
                        lambda: mgm_volume(left, right, cost=cost, ndisp=ndisp, paths=paths, P1=P1, P2=P2,
                                           p1_rel=p1_rel, p2_rel=p2_rel, p2_adapt=p2_adapt, p2_gamma=p2_gamma,
                                           window=window, reference=reference),
@@ -258,7 +314,8 @@ SPEC = MethodSpec(
     match_both=match_mgm_both,
     options=OPTIONS,
     check=_check,
-    memory=memory_needed,
+    memory=_model,
+    memory_options=("cost", "paths", "P1", "P2", "p1_rel", "p2_rel"),
     seconds_per_gd=30.0,
     post_defaults={"refine": sg.REFINE, "median.size": 5},  # SGM's choice for every cost
     cost_defaults=sg.PENALTIES,

@@ -17,7 +17,8 @@ from ..spec import Option, OptionError
 
 __all__ = ["DIRECTIONS", "REFINE", "REFINE_GRIDS", "OPTIONS", "PENALTIES", "GRID_CENTRES", "PENALTY_GRIDS",
            "FINE_LEVELS", "penalties", "quantisation", "quantised_volume", "penalty2", "winners",
-           "winners_and_right_map", "run_budgeted", "check_penalties"]  # fmt: skip
+           "winners_and_right_map", "run_budgeted", "check_penalties", "path_step", "path_start",
+           "sums_fit_uint16"]  # fmt: skip
 
 
 #: The semi-global methods' refinement (Hirschmüller 2008; Mei et al. 2011): the left-right
@@ -62,6 +63,49 @@ def penalty2(p1, p2, gamma, adapt, i_here, i_prev):  # pragma: no cover - compil
     return max(q, p1 + 1) if p2 > p1 else p2
 
 
+@numba.njit(cache=True, inline="always")
+def path_step(cost, prev, prev_min, out, acc, p1, p2, ndisp):  # pragma: no cover - compiled
+    """One path step for one pixel from one predecessor's ``prev`` = L(p - r, :) and its minimum
+    (SGM's, and MGM's where one predecessor is inside the image): out[d] = C + min(L(d),
+    L(d ± 1) + P1, min L + P2) - min L, added to the pixel's sums ``acc`` (S[y, x]) in the same
+    loop; returns min(out)."""
+    jump = prev_min + p2
+    if ndisp == 1:
+        v = np.int32(cost[0]) + min(np.int32(prev[0]), jump) - prev_min
+        out[0] = v
+        acc[0] += v
+        return v
+    # the two ends apart, so that the loop over the inner disparities has no branch (it vectorises)
+    v = np.int32(cost[0]) + min(np.int32(prev[0]), np.int32(prev[1]) + p1, jump) - prev_min
+    out[0] = v
+    acc[0] += v
+    best = v
+    for d in range(1, ndisp - 1):
+        v = np.int32(cost[d]) + min(np.int32(prev[d]), min(np.int32(prev[d - 1]), np.int32(prev[d + 1])) + p1,
+                                    jump) - prev_min  # fmt: skip
+        out[d] = v
+        acc[d] += v
+        best = min(best, v)
+    last = ndisp - 1
+    v = np.int32(cost[last]) + min(np.int32(prev[last]), np.int32(prev[last - 1]) + p1, jump) - prev_min
+    out[last] = v
+    acc[last] += v
+    return min(best, v)
+
+
+@numba.njit(cache=True, inline="always")
+def path_start(cost, out, acc, ndisp):  # pragma: no cover - compiled
+    """A path's first pixel (no predecessor inside the image): L = C, added to its sums
+    ``acc``; returns min(L)."""
+    m = np.int32(1 << 30)
+    for d in range(ndisp):
+        v = np.int32(cost[d])
+        out[d] = v
+        acc[d] += cost[d]
+        m = min(m, v)
+    return m
+
+
 @numba.njit(cache=True, parallel=True, nogil=True)
 def _scaled(vol, scale, out):  # pragma: no cover - compiled
     """out = vol * scale as uint16 (np.multiply's result, rows in parallel)."""
@@ -89,6 +133,13 @@ def quantised_volume(left, right, ndisp, cost, window, levels, fast=True):
     for d, c in cost.slices(left, right, ndisp, (window,)):
         C[:, :, d] = np.clip(np.rint((c - lo) * scale), 0, levels).astype(np.uint16)
     return C, scale
+
+
+def sums_fit_uint16(spec, cost, paths, P1, P2, p1_rel, p2_rel) -> bool:
+    """Whether the path values and sums of ``cost`` with the method ``spec``'s penalties fit
+    uint16 (:func:`quantisation`): every path value is below C's levels + P2, so the sums of
+    ``paths`` of them are below 65535."""
+    return quantisation(cost, penalties(spec, cost, P1, P2, p1_rel, p2_rel)[1], paths)[1]
 
 
 def _levels(hi_rel_p2: float, npaths: int) -> int:

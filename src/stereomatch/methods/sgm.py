@@ -52,7 +52,10 @@ from .semiglobal import (
     quantisation,
     quantised_volume,
     run_budgeted,
+    sums_fit_uint16,
 )
+from .semiglobal import path_start as _start
+from .semiglobal import path_step as _step
 from .semiglobal import penalties as _penalties
 from .semiglobal import penalty2 as _penalty2
 
@@ -78,46 +81,6 @@ def memory_needed(h: int, w: int, ndisp: int, s_bytes: int = 2) -> int:
 # ----------------------------------------------------------------------------------------------
 # compiled kernels
 # ----------------------------------------------------------------------------------------------
-@numba.njit(cache=True, inline="always")
-def _step(cost, prev, prev_min, out, acc, p1, p2, ndisp):  # pragma: no cover - compiled
-    """One recursion step for one pixel: out[d] = C + min(...) - min(prev), added to the pixel's
-    sums ``acc`` (S[y, x]) in the same loop; returns min(out)."""
-    jump = prev_min + p2
-    if ndisp == 1:
-        v = np.int32(cost[0]) + min(np.int32(prev[0]), jump) - prev_min
-        out[0] = v
-        acc[0] += v
-        return v
-    # the two ends apart, so that the loop over the inner disparities has no branch (it vectorises)
-    v = np.int32(cost[0]) + min(np.int32(prev[0]), np.int32(prev[1]) + p1, jump) - prev_min
-    out[0] = v
-    acc[0] += v
-    best = v
-    for d in range(1, ndisp - 1):
-        v = np.int32(cost[d]) + min(np.int32(prev[d]), min(np.int32(prev[d - 1]), np.int32(prev[d + 1])) + p1,
-                                    jump) - prev_min  # fmt: skip
-        out[d] = v
-        acc[d] += v
-        best = min(best, v)
-    last = ndisp - 1
-    v = np.int32(cost[last]) + min(np.int32(prev[last]), np.int32(prev[last - 1]) + p1, jump) - prev_min
-    out[last] = v
-    acc[last] += v
-    return min(best, v)
-
-
-@numba.njit(cache=True, inline="always")
-def _start(cost, out, acc, ndisp):  # pragma: no cover - compiled
-    """A path's first pixel: L = C, added to its sums ``acc``; returns min(L)."""
-    m = np.int32(1 << 30)
-    for d in range(ndisp):
-        v = np.int32(cost[d])
-        out[d] = v
-        acc[d] += cost[d]
-        m = min(m, v)
-    return m
-
-
 @numba.njit(cache=True, parallel=True, nogil=True)
 def _aggregate_rows(C, S, img, dx, p1, p2, gamma, adapt):  # pragma: no cover - compiled
     """Horizontal path (dx = +1 left to right, -1 right to left), rows in parallel."""
@@ -246,14 +209,10 @@ def sgm_volume(left, right, *, cost, ndisp, paths, P1, P2, p2_adapt, p2_gamma, w
     return S, scale
 
 
-def _sum_bytes(cost, paths, P1, P2, p1_rel, p2_rel) -> int:
-    """Bytes of one path sum S: 2 where the sums of ``cost`` fit uint16 (:func:`.semiglobal.quantisation`)."""
-    return 2 if quantisation(cost, penalties(cost, P1, P2, p1_rel, p2_rel)[1], paths)[1] else 4
-
-
 def _model(h, w, ndisp, cost=None, paths=8, P1=None, P2=None, p1_rel=None, p2_rel=None):
     """The memory model with the sums' width of ``cost`` (None, a cost not known: uint32)."""
-    return memory_needed(h, w, ndisp, 4 if cost is None else _sum_bytes(cost, paths, P1, P2, p1_rel, p2_rel))
+    narrow = cost is not None and sums_fit_uint16(SPEC, cost, paths, P1, P2, p1_rel, p2_rel)
+    return memory_needed(h, w, ndisp, 2 if narrow else 4)
 
 
 def _match(left, right, want_right, *, cost, ndisp, paths, P1, P2, p1_rel, p2_rel, p2_adapt, p2_gamma, window,
