@@ -273,6 +273,33 @@ def recommendation(result: dict) -> tuple[str, str | None, dict[str, float]] | N
     return ranked[0], (ranked[1] if len(ranked) > 1 else None), mean
 
 
+def tiers(result: dict, mean: dict[str, float]) -> tuple[str | None, str | None, dict[str, float], float]:
+    """The two tiers of issue "Strongest where stereo is hard", each the lowest mean tune-side
+    objective (``mean``, :func:`recommendation`) among the candidates fast enough: the fast tier
+    within a third of the reference's mean time per pair, the most accurate within the
+    reference's (times: means over every split's test scenes, a measure no accuracy choice
+    reads). Returns (fast, accurate, seconds per label, the reference's seconds)."""
+    secs: dict[str, list[float]] = {}
+    ref_secs: list[float] = []
+    for split in result["splits"]:
+        ref = reference(split)
+        for r in split["records"]:
+            if "seconds" not in r:
+                continue
+            if r["label"] == ref:
+                ref_secs.append(r["seconds"])
+            elif r["label"] in mean:
+                secs.setdefault(r["label"], []).append(r["seconds"])
+    t = {k: float(np.mean(v)) for k, v in secs.items()}
+    t_ref = float(np.mean(ref_secs)) if ref_secs else float("nan")
+
+    def best(limit):
+        ok = [k for k in mean if k in t and t[k] <= limit]
+        return min(ok, key=mean.get) if ok else None
+
+    return best(t_ref / 3), best(t_ref), t, t_ref
+
+
 def pooled_rows(result: dict, labels: list[str]) -> list[dict]:
     """Each label's per-scene records pooled over every split's test side, beside the reference
     (each split's own: :func:`reference`), with the paired comparison over the pooled families."""
@@ -387,6 +414,19 @@ def readme_results(result: dict | None, scorecard: str | None, lofo: dict | None
             lines += [f"**What to use:** {top}, chosen on the tune sides only (the lowest mean tune-side bad-2 over "
                       f"the splits, {mean[top]:.2f} % in-sample; runner-up {runner}, {second:.2f} %). On the test "
                       f"sides: {'; '.join(tested)}.{why}", ""]  # fmt: skip
+            fast, accurate, t, t_ref = tiers(result, mean)
+            if fast or accurate:
+
+                def tier(k):
+                    return (f"{k} ({mean[k]:.2f} % tune-side, {t[k]:.3f} s per pair, {t[k] / t_ref:.2f}x the "
+                            "reference's)" if k else "none")  # fmt: skip
+
+                same = accurate == fast
+                lines += ["**Tiers**, each the lowest mean tune-side bad-2 among the combinations fast enough (mean "
+                          f"time per pair over the test scenes; the reference's {t_ref:.3f} s): fast, within a third "
+                          f"of the reference's time: {tier(fast)}; most accurate, within the reference's time: "
+                          + ("the same: no slower combination has a lower tune-side objective." if same
+                             else f"{tier(accurate)}."), ""]  # fmt: skip
             pooled = pooled_rows(result, [x for x in (top, runner) if x])
             if pooled:
                 n = pooled[0]["scenes"]
