@@ -96,3 +96,15 @@ def test_comparisons_cluster_by_family_and_correct_over_the_split():
     comp = evidence.comparisons(recs, ["ours", "other"], ["peer"])
     assert [c["clusters"] for c in comp] == [4, 4]  # the three Babies are one family
     assert comp[0]["p"] == pytest.approx(2 / 16) and comp[0]["p_adj"] == pytest.approx(min(1, 2 * 2 / 16))
+
+
+def test_ratio_of_pooled_means_resamples_families_pairs_together():
+    # ours is half the reference on every scene: every resample gives 0.5
+    ref = [4.0, 6.0, 2.0, 8.0]
+    assert evidence.ratio_interval([r / 2 for r in ref], ref, ["a", "a", "b", "c"]) == (0.5, 0.5, 0.5)
+    # two families, ratios 0.5 and 1.0 with equal reference sums: a resample takes each family 0,
+    # 1 or 2 times, so the bootstrap ratios are 0.5, 0.75 and 1.0 (probabilities 1/4, 1/2, 1/4)
+    ratio, lo, hi = evidence.ratio_interval([1.0, 1.0, 4.0], [2.0, 2.0, 4.0], ["x", "x", "y"])
+    assert ratio == pytest.approx(0.75) and (lo, hi) == (0.5, 1.0)
+    # one family: nothing to resample
+    assert evidence.ratio_interval([1.0, 2.0], [2.0, 2.0], ["z", "z"]) == (0.75, 0.75, 0.75)

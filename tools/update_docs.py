@@ -321,7 +321,13 @@ def pooled_rows(result: dict, labels: list[str]) -> list[dict]:
         for m in ("bad2", "bad1", "avgerr", "rms", "seconds"):
             row[m] = float(np.mean([r[m] for r in rs])) if all(m in r for r in rs) else float("nan")
             row[f"ref_{m}"] = float(np.mean([r[m] for r in ref_recs])) if all(m in r for r in ref_recs) else np.nan
+        fam = [protocol.family(str(r["scene"]).rpartition("/")[2]) for r in rs]
+        by_scene = {r["scene"]: r for r in ref_recs}
         for m in ("bad2", "bad1"):
+            if all(m in r for r in rs) and all(r["scene"] in by_scene and m in by_scene[r["scene"]] for r in rs):
+                ours_m, ref_m = [r[m] for r in rs], [by_scene[r["scene"]][m] for r in rs]
+                row[f"ratio_{m}"] = evidence.ratio_interval(ours_m, ref_m, fam)
+                row[f"scene_ratios_{m}"] = [o / f for o, f in zip(ours_m, ref_m) if f > 0]
             if all(m in r for r in rs + ref_recs):
                 c = evidence.comparisons(
                     rs + ref_recs,
@@ -431,8 +437,9 @@ def readme_results(result: dict | None, scorecard: str | None, lofo: dict | None
             if pooled:
                 n = pooled[0]["scenes"]
                 lines += [f"Pooled over both test sides ({n} scenes, each run with values tuned on the other "
-                          "dataset), against each split's reference; ratio: ours / reference (the goal: ≤ 0.75 on "
-                          "bad-2 and bad-1, with the corrected test rejecting). Families are resampled and "
+                          "dataset), against each split's reference; ratio: ours / reference of the pooled means, "
+                          "with its 95 % interval resampling scene families (the goal: ≤ 0.75 on bad-2 and bad-1, "
+                          "with the corrected test rejecting). Families are resampled and "
                           "sign-flipped across both sets; the p is this pair's alone.", "",
                           "| method-cost | bad-2 (%) | ratio | Δ [95 %], p, verdict | bad-1 (%) | ratio | "
                           "Δ [95 %], p, verdict | avgerr (px) | rms (px) | s / pair |",
@@ -441,7 +448,9 @@ def readme_results(result: dict | None, scorecard: str | None, lofo: dict | None
                     cells = []
                     for m in ("bad2", "bad1"):
                         c = r.get(f"cmp_{m}")
-                        cells += [f"{r[m]:.2f}", f"{r[m] / r[f'ref_{m}']:.2f}",
+                        q = r.get(f"ratio_{m}")
+                        cells += [f"{r[m]:.2f}", f"{q[0]:.2f} [{q[1]:.2f}, {q[2]:.2f}]" if q
+                                  else f"{r[m] / r[f'ref_{m}']:.2f}",
                                   f"{c['mean']:+.2f} [{c['lo']:+.2f}, {c['hi']:+.2f}], p {c['p']:.4f}, {c['verdict']}"
                                   if c else "—"]  # fmt: skip
                     lines.append(f"| {r['label']} | " + " | ".join(cells) + f" | {r['avgerr']:.2f} | {r['rms']:.2f} | "
@@ -450,6 +459,17 @@ def readme_results(result: dict | None, scorecard: str | None, lofo: dict | None
                 lines += [f"| reference (Pandora, the better of documented / tuned per split) | {ref['ref_bad2']:.2f} "
                           f"| 1 | — | {ref['ref_bad1']:.2f} | 1 | — | {ref['ref_avgerr']:.2f} | {ref['ref_rms']:.2f} | "
                           f"{ref['ref_seconds']:.3f} |", ""]  # fmt: skip
+                top_row = pooled[0]
+                spread = top_row.get("scene_ratios_bad2")
+                if spread:
+                    q10, q50, q90 = np.quantile(spread, [0.1, 0.5, 0.9])
+                    wins = sum(v < 1 for v in spread)
+                    lines += [f"On one scene the ratio spreads far wider: {top_row['label']}'s bad-2 over the "
+                              "reference's, scene by scene, has median "
+                              f"{q50:.2f}, 10th-90th percentile {q10:.2f}-{q90:.2f}, range {min(spread):.2f}-"
+                              f"{max(spread):.2f}; lower than the reference's on {wins} of {len(spread)} test scenes. "
+                              f"Neither covers scenes unlike these {len(spread)} (the outside check above).",
+                              ""]  # fmt: skip
         for split in result["splits"]:
             summ = {r["label"]: r for r in evidence.summary(split["records"])}
             best_of = {v: k for k, v in split.get("best_paper_per_cost", {}).items()}

@@ -33,7 +33,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-__all__ = ["by_label", "summary", "paired", "sign_flip", "cluster_interval", "holm", "comparisons",
+__all__ = ["by_label", "summary", "paired", "sign_flip", "cluster_interval", "ratio_interval", "holm", "comparisons",
            "results_markdown", "forest_plot", "VERDICT_RULE"]  # fmt: skip
 
 SEED = 0
@@ -98,6 +98,25 @@ def cluster_interval(d: Sequence[float], clusters: Sequence | None = None, seed:
     boot = sums[pick].sum(axis=1) / sizes[pick].sum(axis=1)
     lo, hi = np.quantile(boot, [(1 - confidence) / 2, 1 - (1 - confidence) / 2])
     return float(lo), float(hi)
+
+
+def ratio_interval(ours: Sequence[float], ref: Sequence[float], clusters: Sequence | None = None, seed: int = SEED,
+                   confidence: float = CONFIDENCE) -> tuple[float, float, float]:  # fmt: skip
+    """The ratio of the pooled means, ``mean(ours) / mean(ref)`` over paired scenes, with its
+    percentile bootstrap interval resampling whole clusters (families) with replacement, both
+    members of a pair together: (ratio, lo, hi); (ratio, ratio, ratio) with fewer than two
+    clusters."""
+    a, b = np.asarray(ours, float), np.asarray(ref, float)
+    ratio = float(a.sum() / b.sum()) if b.size and b.sum() else float("nan")
+    sa, _ = _clusters(a, clusters)
+    sb, _ = _clusters(b, clusters)
+    if sa.size < 2:
+        return ratio, ratio, ratio
+    rng = np.random.default_rng(seed)
+    pick = rng.integers(0, sa.size, (RESAMPLES, sa.size))
+    boot = sa[pick].sum(axis=1) / sb[pick].sum(axis=1)
+    lo, hi = np.quantile(boot, [(1 - confidence) / 2, 1 - (1 - confidence) / 2])
+    return ratio, float(lo), float(hi)
 
 
 def holm(pvalues: Sequence[float]) -> list[float]:
