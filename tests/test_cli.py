@@ -125,8 +125,11 @@ def test_methods_shows_each_pipeline(capsys):
     out = capsys.readouterr().out
     assert out.count("    pipeline: ") == len(METHODS)
     assert ("pipeline: cost slices -> no aggregation -> semi-global path sums (P1, P2); the winner of the sums, "
-            "the right map from the same sums -> lr_check -> speckle -> vote -> fill -> median") in out  # fmt: skip
-    assert "pipeline: cost slices -> no aggregation -> winner takes all on the window cost -> no refinement" in out
+            "the right map from the same sums -> sub-pixel parabola -> lr_check -> speckle -> vote -> fill -> "
+            "median") in out  # fmt: skip
+    assert ("pipeline: cost slices -> no aggregation -> winner takes all on the window cost -> integer (subpixel: "
+            "parabola) -> no refinement") in out  # fmt: skip
+    assert "selection step equiangular: crossing of two lines" in out
     assert "pipeline: cost slices -> aggregation cbca -> winner takes all with a parabola" in out  # crossbased
     assert "pipeline: its own cost -> no aggregation -> OpenCV's own" in out
 

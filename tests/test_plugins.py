@@ -269,3 +269,24 @@ def test_plugin_optimiser_runs_with_cbca_and_the_full_chain(plugin_path):
     e_plain, e_full = metrics.evaluate(plain.disparity, gt, nonocc), metrics.evaluate(full.disparity, gt, nonocc)
     assert e_full["bad2_nonocc"] < e_plain["bad2_nonocc"] and e_full["bad2_nonocc"] < 10
     assert e_full["density_all"] == 100 and (full.validity >= 4).any()  # filled pixels say so
+
+
+def test_plugin_selection_is_registered_and_every_selecting_method_takes_it(plugin_path):
+    """The example's sub-pixel fit (one module, one entry-point line): its option is namespaced,
+    and methods that select through the shared selection (a streaming winner, a held volume,
+    BP's beliefs) all round to its steps."""
+    assert "fixedpoint" in registry.selection_specs()
+    rng = np.random.default_rng(0)
+    right = rng.uniform(0, 255, (30, 60))
+    left = np.roll(right, 4, axis=1) + rng.normal(0, 6, right.shape)
+    for method, cost in (("bm", "sad"), ("sgm", "census"), ("bp", "sad")):
+        opts = {"subpixel": True, "selection": "fixedpoint", "fixedpoint.steps": 4}
+        out = registry.match(left, right, method=method, cost=cost, ndisp=10, refine=[], **opts)
+        ok = ~np.isnan(out)
+        assert np.array_equal(out[ok] * 4, np.rint(out[ok] * 4)), method  # quarter pixels only
+        free = registry.match(left, right, method=method, cost=cost, ndisp=10, refine=[], subpixel=True)
+        assert np.abs(out - free)[ok].max() <= 0.125 + 1e-6, method  # the parabola's vertex, rounded
+    with pytest.raises(ValueError, match="options.bm.fixedpoint.steps=0"):
+        registry.match(
+            left, right, method="bm", cost="sad", ndisp=10, **{"selection": "fixedpoint", "fixedpoint.steps": 0}
+        )

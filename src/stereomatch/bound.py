@@ -1,5 +1,6 @@
-"""What a method function receives as ``cost``: a cost bound to its option values and its
-aggregation step (:class:`Cost`, :class:`BoundAggregation`), and the colour views of the pair
+"""What a method function receives as ``cost``: a cost bound to its option values, its
+aggregation step and its disparity selection's sub-pixel fit (:class:`Cost`,
+:class:`BoundAggregation`, :class:`BoundSelection`), and the colour views of the pair
 being matched (:class:`PairColour`). The specs they bind are :mod:`stereomatch.spec`'s; this
 module imports none of them (a spec module re-exports these names).
 """
@@ -13,9 +14,9 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 if TYPE_CHECKING:  # annotations only: at run time this module needs no spec
-    from .spec import AggregationSpec, CostSpec
+    from .spec import AggregationSpec, CostSpec, SelectionSpec
 
-__all__ = ["BoundAggregation", "Cost", "PairColour", "Step"]
+__all__ = ["BoundAggregation", "BoundSelection", "Cost", "PairColour", "Step"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -31,6 +32,18 @@ Step = BoundAggregation
 
 
 @dataclasses.dataclass(frozen=True)
+class BoundSelection:
+    """A sub-pixel fit of the disparity selection with its option values bound."""
+
+    spec: SelectionSpec
+    params: Mapping[str, Any]
+
+    def fit(self, disp, c_prev, c_best, c_next) -> np.ndarray:
+        """The integer winners ``disp`` refined from their neighbouring costs: (H, W) float32."""
+        return self.spec.fit(disp, c_prev, c_best, c_next, **self.params)
+
+
+@dataclasses.dataclass(frozen=True)
 class Cost:
     """A cost with its option values bound: what a method function receives as ``cost``.
 
@@ -40,6 +53,8 @@ class Cost:
     spec: CostSpec
     params: Mapping[str, Any]
     aggregation: BoundAggregation | None = None
+    #: the sub-pixel fit of the selection (None: the parabola, :func:`stereomatch.disparity.subpixel_parabola`)
+    selection: BoundSelection | None = None
     #: the colour views of the gray pair being matched (:meth:`with_views`)
     views: PairColour | None = dataclasses.field(default=None, compare=False, repr=False)
 
@@ -70,6 +85,15 @@ class Cost:
                 "(feature stacks, a pyramid level or a shifted pair)"
             )
         return found
+
+    def subpixel(self, disp, c_prev, c_best, c_next) -> np.ndarray:
+        """The integer winners refined by this cost's selection (:attr:`selection`; the parabola
+        when none is bound): (H, W) float32."""
+        if self.selection is None:
+            from .disparity import subpixel_parabola
+
+            return subpixel_parabola(disp, c_prev, c_best, c_next)
+        return self.selection.fit(disp, c_prev, c_best, c_next)
 
     @property
     def range(self) -> tuple[float, float]:

@@ -3,10 +3,11 @@ of the registry, which any module may use (a cost's by-name convenience, the ref
 runner) without importing :mod:`stereomatch.registry` and what sits above it.
 
 Methods register under the entry-point group ``stereomatch.methods``, costs under
-``stereomatch.costs``, cost-aggregation steps under ``stereomatch.aggregations`` and refinement
-steps under ``stereomatch.refinements``; each entry point names a
-:class:`~stereomatch.spec.MethodSpec`, :class:`~stereomatch.spec.CostSpec`,
-:class:`~stereomatch.spec.AggregationSpec` or :class:`~stereomatch.spec.RefinementSpec`. The
+``stereomatch.costs``, cost-aggregation steps under ``stereomatch.aggregations``, the disparity
+selection's sub-pixel fits under ``stereomatch.selections`` and refinement steps under
+``stereomatch.refinements``; each entry point names a :class:`~stereomatch.spec.MethodSpec`,
+:class:`~stereomatch.spec.CostSpec`, :class:`~stereomatch.spec.AggregationSpec`,
+:class:`~stereomatch.spec.SelectionSpec` or :class:`~stereomatch.spec.RefinementSpec`. The
 built-ins register through this project's own ``pyproject.toml`` exactly as a third-party
 package would. A plugin that fails to load gives a one-line warning naming its package and is
 skipped; the others still work.
@@ -20,23 +21,26 @@ from collections.abc import Mapping
 from importlib import metadata
 from typing import Any
 
-from .bound import BoundAggregation, Cost
-from .spec import AggregationSpec, CostSpec, MethodSpec, RefinementSpec
+from .bound import BoundAggregation, BoundSelection, Cost
+from .spec import AggregationSpec, CostSpec, MethodSpec, RefinementSpec, SelectionSpec
 
 __all__ = [
     "METHOD_GROUP",
     "COST_GROUP",
     "AGGREGATION_GROUP",
     "REFINEMENT_GROUP",
+    "SELECTION_GROUP",
     "BUILTIN_PACKAGE",
     "method_spec",
     "cost_spec",
     "aggregation_spec",
     "refinement_spec",
+    "selection_spec",
     "method_specs",
     "cost_specs",
     "aggregation_specs",
     "refinement_specs",
+    "selection_specs",
     "accepted_costs",
     "bind_cost",
     "own_values",
@@ -48,6 +52,7 @@ METHOD_GROUP = "stereomatch.methods"
 COST_GROUP = "stereomatch.costs"
 AGGREGATION_GROUP = "stereomatch.aggregations"
 REFINEMENT_GROUP = "stereomatch.refinements"
+SELECTION_GROUP = "stereomatch.selections"
 
 
 #: The distribution whose entry points are the built-ins: a plugin may not take their names.
@@ -106,7 +111,7 @@ def owners() -> dict[str, Any]:
     where: dict[str, str] = {}
     old: dict[str, str] = {}
     for group, table in ((COST_GROUP, _costs()), (AGGREGATION_GROUP, _aggregations()),
-                         (REFINEMENT_GROUP, _refinements())):  # fmt: skip
+                         (REFINEMENT_GROUP, _refinements()), (SELECTION_GROUP, _selections())):  # fmt: skip
         for name, spec in table.items():
             here = f"{group} {name!r} of package {PACKAGES.get((group, name), '?')!r}"
             if name in out:
@@ -141,10 +146,15 @@ def _refinements() -> dict[str, RefinementSpec]:
     return _load(REFINEMENT_GROUP, RefinementSpec)
 
 
+@functools.cache
+def _selections() -> dict[str, SelectionSpec]:
+    return _load(SELECTION_GROUP, SelectionSpec)
+
+
 def _reload() -> None:
     """Forget the discovered specs (tests that add a plugin to ``sys.path``)."""
     PACKAGES.clear()
-    for cached in (_methods, _costs, _aggregations, _refinements, owners):
+    for cached in (_methods, _costs, _aggregations, _refinements, _selections, owners):
         cached.cache_clear()
 
 
@@ -185,6 +195,16 @@ def aggregation_spec(name: str) -> AggregationSpec:
 def refinement_spec(name: str) -> RefinementSpec:
     """The spec of a registered refinement step (``KeyError`` naming the choices otherwise)."""
     return lookup(_refinements(), "refinement step", name)
+
+
+def selection_spec(name: str) -> SelectionSpec:
+    """The spec of a registered sub-pixel fit (``KeyError`` naming the choices otherwise)."""
+    return lookup(_selections(), "selection", name)
+
+
+def selection_specs() -> dict[str, SelectionSpec]:
+    """Every registered sub-pixel fit of the selection, in listing order."""
+    return dict(_selections())
 
 
 def aggregation_specs() -> dict[str, AggregationSpec]:
@@ -239,12 +259,14 @@ def own_values(spec, params: Mapping[str, Any], warn: bool = True) -> dict[str, 
 
 def bind_cost(cost: str, params: Mapping[str, Any]) -> Cost:
     """A :class:`~stereomatch.spec.Cost` with the cost's own options taken from ``params``
-    (:func:`own_values`), and the aggregation step that ``params["aggregation"]`` names (if
-    any) with its options."""
+    (:func:`own_values`), the aggregation step that ``params["aggregation"]`` names (if any)
+    and the selection's sub-pixel fit that ``params["selection"]`` names (default: the
+    parabola), each with its options."""
     spec = cost_spec(cost)
     name = params.get("aggregation") or "none"
     step = None
     if name != "none":
         agg = aggregation_spec(name)
         step = BoundAggregation(agg, own_values(agg, params))
-    return Cost(spec, own_values(spec, params), step)
+    fit = selection_spec(params.get("selection") or "parabola")
+    return Cost(spec, own_values(spec, params), step, BoundSelection(fit, own_values(fit, params)))

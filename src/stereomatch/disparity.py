@@ -20,6 +20,7 @@ __all__ = [
     "volume_maps",
     "volume_winners",
     "subpixel_parabola",
+    "subpixel_equiangular",
     "slice_contrast",
 ]
 
@@ -51,6 +52,18 @@ def slice_contrast(slices) -> float:
     if not n:
         return 0.0
     return float((total / n - low).mean())
+
+
+def subpixel_equiangular(disp: np.ndarray, c_prev: np.ndarray, c_best: np.ndarray, c_next: np.ndarray) -> np.ndarray:
+    """Refine integer winners by the crossing of two lines of opposite slopes through the costs
+    at d - 1, d, d + 1 (Shimizu & Okutomi 2001's equiangular fit: the steeper side sets the
+    slope). An L1-like cost (SAD, census) rises linearly from its minimum, where the parabola
+    pulls offsets towards the integers. Same rules as :func:`subpixel_parabola` for the ends of
+    the range and a triple with no minimum in the middle. Returns (H, W) float32."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        denom = np.maximum(c_prev, c_next) - c_best
+        offset = np.where(np.isfinite(denom) & (denom > 0), (c_prev - c_next) / (2 * denom), 0.0)
+    return (disp + np.clip(offset, -0.5, 0.5)).astype(np.float32)
 
 
 def subpixel_parabola(disp: np.ndarray, c_prev: np.ndarray, c_best: np.ndarray, c_next: np.ndarray) -> np.ndarray:
@@ -107,19 +120,20 @@ class _Winner:
             return
         _wta_step(c, d, d if self.of_right_pixels else 0, self.best, self.arg, self.prev, self.lo, self.hi)
 
-    def result(self, subpixel):
+    def result(self, subpixel, fit=None):
         if not subpixel:
             return self.arg.astype(np.float32)
-        return subpixel_parabola(self.arg, self.lo, self.best, self.hi)
+        return (fit or subpixel_parabola)(self.arg, self.lo, self.best, self.hi)
 
 
 def winner_take_all(
-    slices: Iterator[tuple[int, np.ndarray]], shape: tuple[int, int], subpixel: bool = False
+    slices: Iterator[tuple[int, np.ndarray]], shape: tuple[int, int], subpixel: bool = False, fit=None
 ) -> np.ndarray:
     """Streaming winner takes all over ``(d, C_d)`` slices: holds O(H W), not the volume.
 
-    Ties go to the smaller disparity. With ``subpixel`` the winner is refined by
-    :func:`subpixel_parabola`.
+    Ties go to the smaller disparity. With ``subpixel`` the winner is refined by ``fit``
+    (``fit(disp, c_prev, c_best, c_next)``: a bound cost's :meth:`~stereomatch.spec.Cost.subpixel`,
+    the registered selection; default :func:`subpixel_parabola`).
 
     Returns
     -------
@@ -128,11 +142,11 @@ def winner_take_all(
     left = _Winner(shape, parabola=subpixel)
     for d, c in slices:
         left.update(d, c)
-    return left.result(subpixel)
+    return left.result(subpixel, fit)
 
 
 def winners_both_views(
-    slices: Iterator[tuple[int, np.ndarray]], shape: tuple[int, int], subpixel: bool = False
+    slices: Iterator[tuple[int, np.ndarray]], shape: tuple[int, int], subpixel: bool = False, fit=None
 ) -> tuple[np.ndarray, np.ndarray]:
     """:func:`winner_take_all` for the left view and, from the same slices, the right view's
     map ``d_R(r) = argmin_d C_d(r + d)`` (as semi-global matching takes it from its sums):
@@ -144,7 +158,7 @@ def winners_both_views(
         c = np.ascontiguousarray(c, dtype=np.float32)
         left.update(d, c)
         right.update(d, c)
-    return left.result(subpixel), right.result(subpixel)
+    return left.result(subpixel, fit), right.result(subpixel, fit)
 
 
 @numba.njit(cache=True, parallel=True, nogil=True)
@@ -187,11 +201,12 @@ def volume_winners(S, want_right):  # pragma: no cover - compiled
     return best, c_prev, c_best, c_next, right
 
 
-def volume_maps(S, want_right: bool, subpixel: bool):
+def volume_maps(S, want_right: bool, subpixel: bool, fit=None):
     """The disparity selection of a method that holds its aggregated volume S (H, W, D): the left
-    winners (sub-pixel parabola with ``subpixel``) and, with ``want_right``, the right map
-    ``d_R(x) = argmin_d S(x + d, d)`` (else all NaN): two (H, W) float32 maps."""
+    winners (refined by ``fit`` with ``subpixel``, as :func:`winner_take_all`'s) and, with
+    ``want_right``, the right map ``d_R(x) = argmin_d S(x + d, d)`` (else all NaN): two (H, W)
+    float32 maps."""
     best, c_prev, c_best, c_next, right_map = volume_winners(np.ascontiguousarray(S), want_right)
     if subpixel:
-        best = subpixel_parabola(best, c_prev, c_best, c_next)
+        best = (fit or subpixel_parabola)(best, c_prev, c_best, c_next)
     return best, right_map

@@ -11,6 +11,7 @@ from .registry import (
     method_specs,
     post_options,
     refinement_specs,
+    selection_specs,
 )
 from .spec import MethodSpec, Option
 
@@ -42,22 +43,28 @@ def _post_summary(spec: MethodSpec) -> str:
 
 def pipeline(method: str) -> str:
     """The method as the steps it runs with its defaults: cost -> aggregation -> optimiser ->
-    refinement chain (``stereomatch methods``'s ``pipeline:`` line)."""
+    the selection's sub-pixel fit (a method with a ``subpixel`` option) -> refinement chain
+    (``stereomatch methods``'s ``pipeline:`` line)."""
     spec = method_spec(method)
     post = post_options(spec)
     agg = post["aggregation"].default
     refine = " -> ".join(post["refine"].default) or "no refinement"
     slices = any(cost_specs()[c].slices is not None for c in accepted_costs(method))
-    return " -> ".join(["cost slices" if slices else "its own cost",
-                        f"aggregation {agg}" if agg != "none" else "no aggregation",
-                        spec.optimiser or "its own optimiser", refine])  # fmt: skip
+    parts = ["cost slices" if slices else "its own cost", f"aggregation {agg}" if agg != "none" else "no aggregation",
+             spec.optimiser or "its own optimiser"]  # fmt: skip
+    if "subpixel" in spec.options:
+        sel = post["selection"].default
+        parts.append(f"sub-pixel {sel}" if spec.options["subpixel"].default else f"integer (subpixel: {sel})")
+    return " -> ".join([*parts, refine])
 
 
 def _steps():
-    """(kind, name, spec) of every registered aggregation and refinement step."""
-    return [("aggregation", n, s) for n, s in aggregation_specs().items()] + [
-        ("refinement", n, s) for n, s in refinement_specs().items()
-    ]
+    """(kind, name, spec) of every registered aggregation step, sub-pixel fit and refinement step."""
+    return (
+        [("aggregation", n, s) for n, s in aggregation_specs().items()]
+        + [("selection", n, s) for n, s in selection_specs().items()]
+        + [("refinement", n, s) for n, s in refinement_specs().items()]
+    )
 
 
 def describe(markdown: bool = False) -> str:

@@ -14,7 +14,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from . import discovery
-from .discovery import aggregation_spec, cost_spec, refinement_spec
+from .discovery import aggregation_spec, cost_spec, refinement_spec, selection_spec
 from .spec import MethodSpec, Option, OptionError
 
 
@@ -116,6 +116,8 @@ def post_options(spec: MethodSpec) -> dict[str, Option]:
                               kind="str", choices=("none", *discovery._aggregations())),
         "refine": Option(tuple(d.get("refine", ())), "refinement steps run on the map, in order", kind="steps",
                          choices=tuple(discovery._refinements())),
+        "selection": Option(d.get("selection", "parabola"), "the disparity selection's sub-pixel fit, where the "
+                            "method's subpixel is on", kind="str", choices=tuple(discovery._selections())),
         "bands": Option(d.get("bands", 1), "horizontal strips the method matches one at a time (1: the whole "
                         "image), to bound its memory; the refinement runs on the whole map", kind="int", lo=1,
                         hi=4096),
@@ -214,6 +216,7 @@ def check_options(
     steps = [refinement_spec(r) for r in values["refine"]]
     if values["aggregation"] != "none":
         steps.append(aggregation_spec(values["aggregation"]))
+    steps.append(selection_spec(values["selection"]))
     for step in steps:  # each step checks its own values, named by their namespace
         if step.check is not None:
             step.check(_own(values, step.name), shape, f"{prefix}.{step.name}")

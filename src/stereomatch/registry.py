@@ -36,6 +36,8 @@ from .discovery import (  # noqa: F401 - re-exported: the registry's lookups are
     cost_specs,
     refinement_spec,
     refinement_specs,
+    selection_spec,
+    selection_specs,
 )
 from .disparity_range import disparity_search, shift_right, unshift_right_map
 from .match_checks import check_colour, check_pair, checked_result
@@ -86,6 +88,8 @@ __all__ = [
     "aggregation_specs",
     "refinement_spec",
     "refinement_specs",
+    "selection_spec",
+    "selection_specs",
 ]
 
 _NAMES = ("METHODS", "COSTS", "PAPER_METHODS", "PAPER_COSTS")

@@ -26,6 +26,7 @@ __all__ = [
     "OptionError",
     "AggregationSpec",
     "RefinementSpec",
+    "SelectionSpec",
     "BoundAggregation",
     "Step",
     "PairColour",
@@ -324,6 +325,39 @@ class AggregationSpec:
     seconds_per_gd: float = 0.0
     colour: bool = False
     symmetric: bool = False
+    order: int = 100
+
+
+@dataclasses.dataclass(frozen=True)
+class SelectionSpec:
+    """A registered sub-pixel fit of the disparity selection (entry-point group
+    ``stereomatch.selections``): how every method that selects through
+    :mod:`stereomatch.disparity` refines its integer winners when its ``subpixel`` is on (the
+    method option ``selection`` names it; default ``parabola``).
+
+    Attributes
+    ----------
+    name : str
+    summary : str
+        One line.
+    fit : callable
+        ``fit(disp, c_prev, c_best, c_next, **params) -> (H, W) float32``: the integer winners
+        ``disp`` (H, W) refined from the costs at d - 1, d, d + 1 (float32, inf where d is an end
+        of the range); a pixel it cannot refine keeps its integer value. Offsets in [-0.5, 0.5].
+    options : mapping of str to Option
+        Its own options (under its namespace, as a step's).
+    legacy : mapping of str to str
+        Former spellings of the options, as for the steps.
+    order : int
+        Listing order.
+    """
+
+    name: str
+    summary: str
+    fit: Callable[..., np.ndarray]
+    options: Mapping[str, Option] = dataclasses.field(default_factory=dict)
+    legacy: Mapping[str, str] = dataclasses.field(default_factory=dict)
+    check: Callable[[Mapping[str, Any], tuple[int, int] | None, str], None] | None = None
     order: int = 100
 
 

@@ -226,4 +226,4 @@ def match_windowed(
     (C, H, W) feature stacks; returns (H, W) float32.
     """
     slices = cost_slices(left, right, ndisp, cost, windows=windows, weights=weights)
-    return winner_take_all(slices, as_features(left).shape[1:], subpixel=subpixel)
+    return winner_take_all(slices, as_features(left).shape[1:], subpixel=subpixel, fit=getattr(cost, "subpixel", None))

@@ -20,7 +20,9 @@ from ..spec import MethodSpec, Option
 
 OPTIONS = {
     "window": Option(9, "side of the square matching window (odd)", kind="window", unit="px"),
-    "subpixel": Option(False, "parabola refinement of the winner (off: faithful to the paper)", kind="bool"),
+    "subpixel": Option(
+        False, "sub-pixel refinement of the winner by the selection's fit (off: faithful to the paper)", kind="bool"
+    ),
     "reference": Option(
         False, "sad/mse: use the streamed cost slices instead of the fused compiled kernel", kind="bool", hook=True
     ),

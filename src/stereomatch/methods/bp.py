@@ -114,7 +114,7 @@ OPTIONS = {
     "window": Option(
         None, "window of the data cost (odd; None: the cost's pixel window, sad/mse 1, ncc 5)", kind="window", unit="px"
     ),
-    "subpixel": Option(False, "parabola refinement on the final beliefs", kind="bool"),
+    "subpixel": Option(False, "sub-pixel refinement on the final beliefs by the selection's fit", kind="bool"),
     "memory_budget": Option(
         None, "memory BP may use (None: the machine's available memory)", kind="float", lo=0, lo_open=True, unit="bytes"
     ),
@@ -270,10 +270,8 @@ def match_bp(
     levels_run.start(left.shape)  # the coarse messages are freed here, before the data term
     data = _data_term(slices(), left.shape, ndisp, lam32, tau32)
     best, c_prev, c_best, c_next = levels_run.run(data, last=True)
-    if subpixel:
-        from ..disparity import subpixel_parabola
-
-        return subpixel_parabola(best, c_prev, c_best, c_next)
+    if subpixel:  # the selection's sub-pixel fit on the final beliefs
+        return cost.subpixel(best, c_prev, c_best, c_next)
     return best.astype(np.float32)
 
 

@@ -21,7 +21,7 @@ from ..spec import MethodSpec, Option, OptionError
 OPTIONS = {
     "windows": Option((3, 9, 15), "the fixed window sides (odd); ncc needs each >= 3", kind="windows", unit="px"),
     "weights": Option(None, "weights of the windows (None: equal, summing to 1)", kind="floats"),
-    "subpixel": Option(False, "parabola refinement of the winner", kind="bool"),
+    "subpixel": Option(False, "sub-pixel refinement of the winner by the selection's fit", kind="bool"),
 }
 
 

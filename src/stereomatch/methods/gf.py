@@ -18,7 +18,7 @@ from ..spec import MethodSpec, Option
 OPTIONS = {
     "window": Option(9, "side of the aggregation window (odd)", kind="window", unit="px"),
     "feature": Option("gxgy", "'gxgy' (Sobel gx and gy) or 'magnitude'", kind="str", choices=("gxgy", "magnitude")),
-    "subpixel": Option(False, "parabola refinement of the winner", kind="bool"),
+    "subpixel": Option(False, "sub-pixel refinement of the winner by the selection's fit", kind="bool"),
 }
 
 

@@ -30,7 +30,7 @@ OPTIONS = {
     ),
     "clip": Option(0.2, "L2-Hys clipping value (norm 'l2hys' only)", kind="float", lo=0, lo_open=True, hi=1),
     "window": Option(9, "side of the aggregation window of the descriptor cost (odd)", kind="window", unit="px"),
-    "subpixel": Option(False, "parabola refinement of the winner", kind="bool"),
+    "subpixel": Option(False, "sub-pixel refinement of the winner by the selection's fit", kind="bool"),
 }
 
 

@@ -12,7 +12,7 @@ from ..spec import Option
 OPTIONS = {
     "window": Option(None, "window of the pixel cost before the aggregation (odd; None: the cost's pixel window)",
                      kind="window", unit="px"),
-    "subpixel": Option(True, "parabola refinement of the winner", kind="bool"),
+    "subpixel": Option(True, "sub-pixel refinement of the winner by the selection's fit", kind="bool"),
 }  # fmt: skip
 
 
@@ -31,4 +31,6 @@ def match_pixel_aggregated_both(left, right, *, cost, ndisp, window, subpixel):
     if agg is not None and not agg.spec.symmetric:
         return match_pixel_aggregated(left, right, cost=cost, ndisp=ndisp, window=window, subpixel=subpixel), None
     window = cost.spec.pixel_window if window is None else window
-    return winners_both_views(cost_slices(left, right, ndisp, cost, windows=(window,)), left.shape, subpixel=subpixel)
+    return winners_both_views(
+        cost_slices(left, right, ndisp, cost, windows=(window,)), left.shape, subpixel=subpixel, fit=cost.subpixel
+    )

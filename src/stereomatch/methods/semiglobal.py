@@ -45,7 +45,7 @@ OPTIONS = {
         16.0, "intensity change that halves P2 (p2_adapt)", kind="float", lo=0, lo_open=True, unit="grey levels"
     ),
     "window": Option(None, "window of the pixel cost (odd; None: the cost's pixel window)", kind="window", unit="px"),
-    "subpixel": Option(True, "parabola refinement of the winner", kind="bool"),
+    "subpixel": Option(True, "sub-pixel refinement of the winner by the selection's fit", kind="bool"),
     "memory_budget": Option(
         None, "memory SGM may use (None: the machine's available memory)", kind="float", lo=0, lo_open=True,
         unit="bytes",
@@ -242,7 +242,7 @@ def run_budgeted(method: str, shape, ndisp: int, need: int, memory_budget, volum
         need += cost.aggregation.spec.memory(*shape)
     check_budget(method, shape, ndisp, need, memory_budget)
     S, _ = volume()
-    return volume_maps(S, want_right, subpixel)
+    return volume_maps(S, want_right, subpixel, None if cost is None else cost.subpixel)
 
 
 #: The 0.4 names of :func:`stereomatch.disparity.volume_maps` and its kernel (the disparity
