@@ -9,7 +9,8 @@ split's tune side (``benchmarks/results/protocol.json``) on every *test* scene: 
 chosen, and once per variant: ``+step`` inserts the step right after ``lr_check`` (the step's own
 options at their defaults, which no real test scene shaped), ``-step`` removes it (each
 refinement step off, one at a time), ``chain=a+b+...`` replaces the chain (``chain=sgm``: the
-semi-global methods' own chain, given to a paper method). The defaults run every one of these
+semi-global methods' own chain, given to a paper method), ``selection=<fit>`` another sub-pixel
+fit of the selection (``selection=equiangular``), the same chain. The defaults run every one of these
 (:data:`LABELS`, :data:`VARIANTS`). Each map is scored by the project's one hole rule
 (:func:`stereomatch.metrics.evaluate`).
 
@@ -77,7 +78,7 @@ def variant_chain(base, variant: str) -> list[str]:
     if variant.startswith("chain="):
         spec = variant.partition("=")[2]
         return list(REFINE) if spec == "sgm" else [x for x in spec.split("+") if x]
-    raise SystemExit(f"unknown variant {variant!r}: +step, -step or chain=a+b")
+    raise SystemExit(f"unknown variant {variant!r}: +step, -step, chain=a+b or selection=<fit>")
 
 
 def colour_options(cost: str, values, chain=(), vote: bool = False) -> dict:
@@ -89,6 +90,31 @@ def colour_options(cost: str, values, chain=(), vote: bool = False) -> dict:
     if vote and "vote" in chain:
         opts["vote.colour"] = True
     return opts
+
+
+def _merged(old, new):
+    """``old`` records with the (label, variant) rows run again replaced where they were, and the
+    new variants after their label's last row (a label's first variant stays its baseline)."""
+    fresh: dict = {}
+    for r in new:
+        fresh.setdefault((r["label"], r["variant"]), []).append(r)
+    out, placed = [], set()
+    for i, r in enumerate(old):
+        key = (r["label"], r["variant"])
+        if key in fresh:
+            if key not in placed:
+                out += fresh[key]
+                placed.add(key)
+        else:
+            out.append(r)
+        last_of_label = i + 1 == len(old) or old[i + 1]["label"] != r["label"]
+        if last_of_label:  # this label's variants not in the old file go here
+            for k, rows in fresh.items():
+                if k[0] == r["label"] and k not in placed and all(x["variant"] != k[1] for x in old):
+                    out += rows
+                    placed.add(k)
+    out += [x for k, rows in fresh.items() if k not in placed for x in rows]
+    return out
 
 
 def _record(label, variant, chain, s, disp):
@@ -134,10 +160,12 @@ def main(argv=None) -> int:
                 warnings.simplefilter("ignore", FutureWarning)
                 base = values.get("refine") or check_options(method, values, cost=cost)["refine"]
                 for variant in wanted:
-                    same = variant in ("as chosen", "colour", "colour+vote")
+                    same = variant in ("as chosen", "colour", "colour+vote") or variant.startswith("selection=")
                     chain = list(base) if same else variant_chain(base, variant)
                     for s in scenes:
                         opts = dict(values, refine=chain)
+                        if variant.startswith("selection="):  # another sub-pixel fit, the same chain
+                            opts["selection"] = variant.partition("=")[2]
                         if variant.startswith("colour"):
                             opts.update(colour_options(cost, values, chain, variant == "colour+vote"), colour=s.colour)
                         d = match(s.left, s.right, method=method, cost=cost, ndisp=s.ndisp, **opts)
@@ -160,9 +188,7 @@ def main(argv=None) -> int:
     if args.merge and Path(args.out).exists():  # the rows not run now stay as they were
         old = {s["name"]: s for s in json.loads(Path(args.out).read_text())["splits"]}
         for split in out["splits"]:
-            ran = {(r["label"], r["variant"]) for r in split["records"]}
-            kept = [r for r in old.get(split["name"], {}).get("records", []) if (r["label"], r["variant"]) not in ran]
-            split["records"] = kept + split["records"]
+            split["records"] = _merged(old.get(split["name"], {}).get("records", []), split["records"])
         out["splits"] += [s for n, s in old.items() if n not in {x["name"] for x in out["splits"]}]
         order = list(protocol.splits(doc))
         out["splits"].sort(key=lambda x: order.index(x["name"]) if x["name"] in order else len(order))
