@@ -57,7 +57,7 @@ def test_recursion_against_the_definition_on_a_5x5x4_volume(rng, direction, adap
 
 @pytest.mark.parametrize("direction", mgm.DIRECTIONS)
 @pytest.mark.parametrize("adapt", [False, True])
-def test_parallel_wavefront_equals_the_sequential_kernel_bit_for_bit(rng, direction, adapt):
+def test_the_parallel_kernels_equal_the_sequential_kernel_bit_for_bit(rng, direction, adapt):
     C = rng.integers(0, 3000, (23, 37, 9)).astype(np.uint16)  # not square: both wavefront kinds
     img = rng.uniform(0, 255, (23, 37)).astype(np.float32)
     dx, dy = direction
@@ -66,7 +66,7 @@ def test_parallel_wavefront_equals_the_sequential_kernel_bit_for_bit(rng, direct
     s_seq, s_par = (np.full(C.shape, 7, np.uint32) for _ in range(2))  # each adds its L to S
     mgm._path(C, img, seq, s_seq, dx, dy, *mgm.scan(dx, dy, 23, 37), *args)
     a, b = mgm.wavefront(dx, dy)
-    mgm._path_wavefront(C, img, par, s_par, dx, dy, a, b, *args)
+    mgm._path_parallel(C, img, par, s_par, dx, dy, *args)
     np.testing.assert_array_equal(par, seq)
     np.testing.assert_array_equal(s_par, s_seq)
     np.testing.assert_array_equal(s_seq, seq + 7)
@@ -90,6 +90,35 @@ def test_tiled_axis_paths_equal_the_sequential_kernel_bit_for_bit(rng, direction
     mgm._path_tiles(C, img, par, s_par, dx, dy, *mgm.wavefront(dx, dy), *order, tile, *args)
     np.testing.assert_array_equal(par, seq)
     np.testing.assert_array_equal(s_par, s_seq)
+
+
+@pytest.mark.parametrize("direction", [d for d in mgm.DIRECTIONS if 0 not in d])
+@pytest.mark.parametrize("pieces, depth", [(1, 1), (1, 7), (2, 3), (3, 4), (4, 2), (5, 1)])
+def test_diamond_blocks_of_diagonal_paths_equal_the_sequential_kernel_bit_for_bit(rng, direction, pieces, depth):
+    """A diagonal direction a block of lines at a time, each block in trapezoids then the
+    triangles between them (pieces as wide as the blocks are deep allow, a last piece narrower,
+    one piece, one line per block): the same L and S as pixel after pixel."""
+    C = rng.integers(0, 3000, (23, 37, 9)).astype(np.uint16)
+    img = rng.uniform(0, 255, (23, 37)).astype(np.float32)
+    dx, dy = direction
+    args = (np.int32(90), np.int32(700), np.float32(16.0), True)
+    seq, par = np.empty(C.shape, np.int32), np.full(C.shape, -1, np.int32)
+    s_seq, s_par = (np.full(C.shape, 7, np.uint32) for _ in range(2))
+    mgm._path(C, img, seq, s_seq, dx, dy, *mgm.scan(dx, dy, 23, 37), *args)
+    a, b = mgm.wavefront(dx, dy)
+    n = 37 if b != 0 else 23
+    assert -(-n // pieces) >= 2 * depth or pieces == 1  # the kernel's condition on its shape
+    mgm._path_diamonds(C, img, par, s_par, dx, dy, a, b, pieces, depth, *args)
+    np.testing.assert_array_equal(par, seq)
+    np.testing.assert_array_equal(s_par, s_seq)
+
+
+def test_diamond_shape_keeps_every_piece_wide_enough():
+    for n in (1, 5, 37, 64, 65, 130, 741, 2990):
+        pieces, depth = mgm._diamond_shape(n)
+        width = -(-n // pieces)
+        last = n - (pieces - 1) * width
+        assert depth >= 1 and (pieces == 1 or (width >= 2 * depth and last >= depth)), n
 
 
 @pytest.mark.parametrize("paths", [4, 8])

@@ -17,12 +17,13 @@ cost per pixel. Integer arithmetic throughout (the half is a floor division), so
 kernel and the numpy reference :func:`path_reference` agree exactly.
 
 Order: the predecessors of a pixel must come first. :func:`_path` walks the pixels one after
-another (rows or columns in :func:`scan` order); :func:`_path_wavefront`, which the method runs
-for the diagonal directions, takes one wavefront ``a x + b y = t`` at a time (:func:`wavefront`:
-a whole row or column there) and its pixels in parallel; :func:`_path_tiles`, for the axis
-directions (whose wavefronts are anti-diagonals, a barrier per pixel diagonal), takes a tile
-anti-diagonal at a time and each tile's pixels in scan order — the same recursion on the same
-values, so the same volume bit for bit (tests/test_mgm.py).
+another (rows or columns in :func:`scan` order). The method runs them in parallel
+(:func:`_path_parallel`): an axis direction, whose wavefronts ``a x + b y = t`` of independent
+pixels (:func:`wavefront`) are anti-diagonals, tile by tile (:func:`_path_tiles`: a tile
+anti-diagonal at a time, each tile in scan order); a diagonal one, whose wavefronts are whole
+rows or columns, a block of lines at a time in trapezoids and the triangles between them
+(:func:`_path_diamonds`): two barriers per block instead of one per line — the same recursion on
+the same values, so the same volume bit for bit (tests/test_mgm.py).
 Storage: C (uint16), one direction's L and S: uint16 each where the path sums fit 16 bits (census;
 :func:`.semiglobal.sums_fit_uint16`), else int32 and uint32: 6 or 10 bytes per cell.
 """
@@ -155,6 +156,18 @@ def _path(C, img, L, S, dx, dy, row_major, so, si, p1, p2, gamma, adapt):  # pra
 
 #: Side of the tiles of :func:`_path_tiles`, px (the result does not depend on it).
 TILE = 32
+#: Lines per block of :func:`_path_diamonds` (the result does not depend on it).
+DEPTH = 32
+
+
+def _diamond_shape(n: int) -> tuple[int, int]:
+    """(pieces, lines per block) of :func:`_path_diamonds` for lines of ``n`` pixels: a few pieces
+    per thread, each at least twice as wide as a block is deep (so that the narrowing trapezoids
+    and the widening triangles between them tile each line), the last one included."""
+    pieces = max(1, min(2 * numba.get_num_threads(), n // (2 * DEPTH)))
+    width = -(-n // pieces)
+    last = n - (pieces - 1) * width
+    return pieces, max(1, min(DEPTH, width // 2, last if pieces > 1 else DEPTH))
 
 
 def wavefront(dx: int, dy: int) -> tuple[int, int]:
@@ -169,29 +182,6 @@ def wavefront(dx: int, dy: int) -> tuple[int, int]:
         if all(a * ox + b * oy < 0 for ox, oy in preds):
             return a, b
     raise ValueError(f"no wavefront for direction {(dx, dy)}")  # pragma: no cover - every r has one
-
-
-@numba.njit(cache=True, parallel=True, nogil=True)
-def _path_wavefront(C, img, L, S, dx, dy, a, b, p1, p2, gamma, adapt):  # pragma: no cover - compiled
-    """One direction, a wavefront ``a x + b y = t`` at a time, its pixels in parallel. The same
-    integer recursion as :func:`_path` on the same predecessors, so the same L bit for bit."""
-    H, W, D = C.shape
-    mins = np.empty((H, W), np.int32)
-    t0 = min(0, a * (W - 1)) + min(0, b * (H - 1))
-    t1 = max(0, a * (W - 1)) + max(0, b * (H - 1))
-    along_x = b != 0
-    n = W if along_x else H
-    for t in range(t0, t1 + 1):
-        for k in numba.prange(n):
-            i = np.int64(k)  # prange's index is unsigned: mixed with signed ints it would turn float
-            if along_x:
-                x = i
-                y = (t - a * x) * b  # b = ±1
-            else:
-                y = i
-                x = t * a  # b = 0, a = ±1
-            if 0 <= x < W and 0 <= y < H:
-                _pixel(C, img, L, S, mins, x, y, dx, dy, p1, p2, gamma, adapt)
 
 
 @numba.njit(cache=True, parallel=True, nogil=True)
@@ -225,6 +215,60 @@ def _path_tiles(C, img, L, S, dx, dy, a, b, row_major, so, si, tile, p1, p2, gam
                         x = x0 + o if so > 0 else x1 - 1 - o
                         y = y0 + i if si > 0 else y1 - 1 - i
                     _pixel(C, img, L, S, mins, x, y, dx, dy, p1, p2, gamma, adapt)
+
+
+@numba.njit(cache=True, inline="always")
+def _line_pixel(C, img, L, S, mins, line, i, along_x, ln, lstep, dx, dy, p1, p2, gamma, adapt):  # pragma: no cover
+    """Pixel ``i`` of the ``line``-th line in processing order (a row when ``along_x``)."""
+    k = line if lstep > 0 else ln - 1 - line
+    if along_x:
+        _pixel(C, img, L, S, mins, i, k, dx, dy, p1, p2, gamma, adapt)
+    else:
+        _pixel(C, img, L, S, mins, k, i, dx, dy, p1, p2, gamma, adapt)
+
+
+@numba.njit(cache=True, parallel=True, nogil=True)
+def _path_diamonds(C, img, L, S, dx, dy, a, b, chunks, depth, p1, p2, gamma, adapt):  # pragma: no cover - compiled
+    """One diagonal direction, ``depth`` lines at a time in two parallel phases instead of a
+    barrier per line. A diagonal direction's two predecessors lie on the previous line (row or
+    column, :func:`wavefront`), one position to either side, so a pixel's dependence spreads one
+    position per line: phase A takes each of ``chunks`` pieces of the lines as a trapezoid that
+    narrows by one position per line at the inner edges (everything it reads is its own or from
+    before the block), phase B the triangles left between the pieces, which widen by one per line
+    and read only phase A's pixels and their own. The same recursion on the same values as
+    :func:`_path`: the same L bit for bit."""
+    H, W, D = C.shape
+    mins = np.empty((H, W), np.int32)
+    along_x = b != 0  # the lines are rows (a whole row a wavefront), else columns
+    ln, n = (H, W) if along_x else (W, H)
+    lstep = b if along_x else a
+    width = -(-n // chunks)
+    for l0 in range(0, ln, depth):
+        rows = min(depth, ln - l0)
+        for c in numba.prange(chunks):  # phase A: the trapezoids
+            c0, c1 = c * width, min(n, (c + 1) * width)
+            for r in range(rows):
+                lo = c0 + r if c > 0 else 0
+                hi = c1 - r if c1 < n else n
+                for i in range(lo, hi):
+                    _line_pixel(C, img, L, S, mins, l0 + r, i, along_x, ln, lstep, dx, dy, p1, p2, gamma, adapt)
+        for c in numba.prange(chunks - 1):  # phase B: the triangles at the inner edges
+            edge = min(n, (c + 1) * width)
+            for r in range(1, rows):
+                for i in range(max(0, edge - r), min(n, edge + r)):
+                    _line_pixel(C, img, L, S, mins, l0 + r, i, along_x, ln, lstep, dx, dy, p1, p2, gamma, adapt)
+
+
+def _path_parallel(C, img, L, S, dx, dy, p1, p2, gamma, adapt):
+    """One direction's L (added to S) in parallel: an axis direction tile by tile
+    (:func:`_path_tiles`), a diagonal one whose wavefronts are whole rows or columns
+    (:func:`wavefront`) :data:`DEPTH` lines at a time (:func:`_path_diamonds`)."""
+    a, b = wavefront(dx, dy)
+    if dx == 0 or dy == 0:
+        _path_tiles(C, img, L, S, dx, dy, a, b, *scan(dx, dy, *C.shape[:2]), TILE, p1, p2, gamma, adapt)
+    else:
+        shape = _diamond_shape(C.shape[1] if b != 0 else C.shape[0])
+        _path_diamonds(C, img, L, S, dx, dy, a, b, *shape, p1, p2, gamma, adapt)
 
 
 def path_reference(C, img, dx, dy, p1, p2, gamma, adapt):
@@ -277,12 +321,7 @@ def mgm_volume(left, right, *, cost, ndisp, paths, P1, P2, p1_rel, p2_rel, p2_ad
         if reference:
             S += path_reference(C, img, dx, dy, q1, q2, float(p2_gamma), p2_adapt)
             continue
-        a, b = wavefront(dx, dy)
-        pen = (np.int32(q1), np.int32(q2), np.float32(p2_gamma), p2_adapt)
-        if dx == 0 or dy == 0:  # an axis direction: tiles, a barrier per tile anti-diagonal
-            _path_tiles(C, img, L, S, dx, dy, a, b, *scan(dx, dy, *C.shape[:2]), TILE, *pen)
-        else:  # a diagonal one: its wavefronts are whole rows or columns
-            _path_wavefront(C, img, L, S, dx, dy, a, b, *pen)
+        _path_parallel(C, img, L, S, dx, dy, np.int32(q1), np.int32(q2), np.float32(p2_gamma), p2_adapt)
     return S, scale
 
 
