@@ -74,30 +74,9 @@ def test_the_parallel_kernels_equal_the_sequential_kernel_bit_for_bit(rng, direc
         assert 0 in (a, b)  # the diagonal directions: a whole row or column at a time
 
 
-@pytest.mark.parametrize("direction", [d for d in mgm.DIRECTIONS if 0 in d])
-@pytest.mark.parametrize("tile", [1, 5, 8, 64])
-def test_tiled_axis_paths_equal_the_sequential_kernel_bit_for_bit(rng, direction, tile):
-    """An axis direction tile by tile (tiles that do and do not divide the image, one pixel,
-    one tile for all): the same L and S as pixel after pixel."""
-    C = rng.integers(0, 3000, (23, 37, 9)).astype(np.uint16)
-    img = rng.uniform(0, 255, (23, 37)).astype(np.float32)
-    dx, dy = direction
-    args = (np.int32(90), np.int32(700), np.float32(16.0), True)
-    seq, par = np.empty(C.shape, np.int32), np.full(C.shape, -1, np.int32)
-    s_seq, s_par = (np.full(C.shape, 7, np.uint32) for _ in range(2))
-    order = mgm.scan(dx, dy, 23, 37)
-    mgm._path(C, img, seq, s_seq, dx, dy, *order, *args)
-    mgm._path_tiles(C, img, par, s_par, dx, dy, *mgm.wavefront(dx, dy), *order, tile, *args)
-    np.testing.assert_array_equal(par, seq)
-    np.testing.assert_array_equal(s_par, s_seq)
-
-
-@pytest.mark.parametrize("direction", [d for d in mgm.DIRECTIONS if 0 not in d])
-@pytest.mark.parametrize("pieces, depth", [(1, 1), (1, 7), (2, 3), (3, 4), (4, 2), (5, 1)])
-def test_diamond_blocks_of_diagonal_paths_equal_the_sequential_kernel_bit_for_bit(rng, direction, pieces, depth):
-    """A diagonal direction a block of lines at a time, each block in trapezoids then the
-    triangles between them (pieces as wide as the blocks are deep allow, a last piece narrower,
-    one piece, one line per block): the same L and S as pixel after pixel."""
+def _against_the_sequential_kernel(rng, direction, parallel):
+    """``parallel(C, img, L, S, dx, dy, args)`` on a random volume (23 x 37, 9 disparities: not
+    square) gives the same L and S as :func:`mgm._path`, pixel after pixel."""
     C = rng.integers(0, 3000, (23, 37, 9)).astype(np.uint16)
     img = rng.uniform(0, 255, (23, 37)).astype(np.float32)
     dx, dy = direction
@@ -105,12 +84,36 @@ def test_diamond_blocks_of_diagonal_paths_equal_the_sequential_kernel_bit_for_bi
     seq, par = np.empty(C.shape, np.int32), np.full(C.shape, -1, np.int32)
     s_seq, s_par = (np.full(C.shape, 7, np.uint32) for _ in range(2))
     mgm._path(C, img, seq, s_seq, dx, dy, *mgm.scan(dx, dy, 23, 37), *args)
-    a, b = mgm.wavefront(dx, dy)
-    n = 37 if b != 0 else 23
-    assert -(-n // pieces) >= 2 * depth or pieces == 1  # the kernel's condition on its shape
-    mgm._path_diamonds(C, img, par, s_par, dx, dy, a, b, pieces, depth, *args)
+    parallel(C, img, par, s_par, dx, dy, args)
     np.testing.assert_array_equal(par, seq)
     np.testing.assert_array_equal(s_par, s_seq)
+
+
+@pytest.mark.parametrize("direction", [d for d in mgm.DIRECTIONS if 0 in d])
+@pytest.mark.parametrize("tile", [1, 5, 8, 64])
+def test_tiled_axis_paths_equal_the_sequential_kernel_bit_for_bit(rng, direction, tile):
+    """An axis direction tile by tile (tiles that do and do not divide the image, one pixel,
+    one tile for all)."""
+
+    def tiles(C, img, L, S, dx, dy, args):
+        mgm._path_tiles(C, img, L, S, dx, dy, *mgm.wavefront(dx, dy), *mgm.scan(dx, dy, 23, 37), tile, *args)
+
+    _against_the_sequential_kernel(rng, direction, tiles)
+
+
+@pytest.mark.parametrize("direction", [d for d in mgm.DIRECTIONS if 0 not in d])
+@pytest.mark.parametrize("pieces, depth", [(1, 1), (1, 7), (2, 3), (3, 4), (4, 2), (5, 1)])
+def test_diamond_blocks_of_diagonal_paths_equal_the_sequential_kernel_bit_for_bit(rng, direction, pieces, depth):
+    """A diagonal direction a block of lines at a time, each block in trapezoids then the
+    triangles between them (pieces as wide as the blocks are deep allow, a last piece narrower,
+    one piece, one line per block)."""
+    a, b = mgm.wavefront(*direction)
+    assert -(-(37 if b != 0 else 23) // pieces) >= 2 * depth or pieces == 1  # the kernel's condition
+
+    def blocks(C, img, L, S, dx, dy, args):
+        mgm._path_diamonds(C, img, L, S, dx, dy, a, b, pieces, depth, *args)
+
+    _against_the_sequential_kernel(rng, direction, blocks)
 
 
 def test_diamond_shape_keeps_every_piece_wide_enough():
