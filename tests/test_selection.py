@@ -66,3 +66,9 @@ def test_the_fit_changes_only_the_offsets_of_a_streaming_winner():
 def test_an_unknown_selection_is_refused_naming_the_choices():
     with pytest.raises(ValueError, match="selection"):
         check_options("bm", {"selection": "cubic"}, cost="sad")
+
+
+def test_a_method_that_selects_its_own_disparities_refuses_another_fit():
+    with pytest.raises(ValueError, match="selection='equiangular': method patchmatch selects its own"):
+        check_options("patchmatch", {"selection": "equiangular"}, cost="native")
+    check_options("patchmatch", {}, cost="native")  # its default is accepted (and unused)

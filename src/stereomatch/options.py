@@ -217,6 +217,9 @@ def check_options(
     if values["aggregation"] != "none":
         steps.append(aggregation_spec(values["aggregation"]))
     steps.append(selection_spec(values["selection"]))
+    if values["selection"] != post_options(spec)["selection"].default and "subpixel" not in spec.options:
+        raise OptionError(f"{prefix}.selection={values['selection']!r}: method {method} selects its own disparities "
+                          "(it has no subpixel option), so no sub-pixel fit of the selection applies")  # fmt: skip
     for step in steps:  # each step checks its own values, named by their namespace
         if step.check is not None:
             step.check(_own(values, step.name), shape, f"{prefix}.{step.name}")

@@ -348,6 +348,8 @@ class SelectionSpec:
         Its own options (under its namespace, as a step's).
     legacy : mapping of str to str
         Former spellings of the options, as for the steps.
+    check : callable, optional
+        ``check(values, shape, prefix)`` as for :class:`AggregationSpec`.
     order : int
         Listing order.
     """
