@@ -54,10 +54,8 @@ def memory_needed(h: int, w: int, ndisp: int, narrow: bool = False) -> int:
     return (6 if narrow else 10) * h * w * ndisp + 40 * h * w
 
 
-def _model(h, w, ndisp, cost=None, paths=8, P1=None, P2=None, p1_rel=None, p2_rel=None):
-    """The memory model with the sums' width of ``cost`` (None, a cost not known: the wide one)."""
-    return memory_needed(h, w, ndisp, cost is not None and sg.sums_fit_uint16(SPEC, cost, paths, P1, P2, p1_rel,
-                                                                             p2_rel))  # fmt: skip
+#: The memory model with the sums' width of the bound cost (a cost not known: the wide one).
+_model = sg.memory_model(lambda: SPEC, memory_needed)
 
 
 def perpendicular(dx: int, dy: int) -> tuple[int, int]:
@@ -120,8 +118,8 @@ def _step2(cost, la, ma, qa, lb, mb, qb, out, acc, p1, ndisp):  # pragma: no cov
 def _pixel(C, img, L, S, mins, x, y, dx, dy, p1, p2, gamma, adapt):  # pragma: no cover - compiled
     """L_r(y, x, :) and its minimum from the two predecessors (already computed), added to S
     (no separate pass over the volume per direction); one predecessor inside the image counts
-    whole (SGM's step), none leaves L = C. int32 arithmetic: every value is below the int32 L
-    holds (C < 2**16 plus terms below P2)."""
+    whole (SGM's step), none leaves L = C. int32 arithmetic, stored in L's type: every value is
+    below C's levels plus P2, which uint16 holds where :func:`.semiglobal.sums_fit_uint16`."""
     H, W, D = C.shape
     px, py = -dy, dx
     ax, ay, bx, by = x - dx, y - dy, x - px, y - py
@@ -307,7 +305,8 @@ def path_reference(C, img, dx, dy, p1, p2, gamma, adapt):
 
 def mgm_volume(left, right, *, cost, ndisp, paths, P1, P2, p1_rel, p2_rel, p2_adapt, p2_gamma, window,
                reference=False):  # fmt: skip
-    """The aggregated volume S (H, W, D; uint32, or int64 with ``reference``) and the scale."""
+    """The aggregated volume S (H, W, D; uint16 where the sums fit, else uint32; int64 with
+    ``reference``) and the scale."""
     p1, p2 = sg.penalties(SPEC, cost, P1, P2, p1_rel, p2_rel)
     levels, narrow = sg.quantisation(cost, p2, paths)
     window = cost.spec.pixel_window if window is None else window
@@ -354,7 +353,7 @@ SPEC = MethodSpec(
     options=OPTIONS,
     check=_check,
     memory=_model,
-    memory_options=("cost", "paths", "P1", "P2", "p1_rel", "p2_rel"),
+    memory_options=sg.MEMORY_OPTIONS,
     seconds_per_gd=30.0,
     post_defaults={"refine": sg.REFINE, "median.size": 5},  # SGM's choice for every cost
     cost_defaults=sg.PENALTIES,

@@ -18,7 +18,7 @@ from ..spec import Option, OptionError
 __all__ = ["DIRECTIONS", "REFINE", "REFINE_GRIDS", "OPTIONS", "PENALTIES", "GRID_CENTRES", "PENALTY_GRIDS",
            "FINE_LEVELS", "penalties", "quantisation", "quantised_volume", "penalty2", "winners",
            "winners_and_right_map", "run_budgeted", "check_penalties", "path_step", "path_start",
-           "sums_fit_uint16"]  # fmt: skip
+           "sums_fit_uint16", "memory_model", "MEMORY_OPTIONS"]  # fmt: skip
 
 
 #: The semi-global methods' refinement (Hirschmüller 2008; Mei et al. 2011): the left-right
@@ -138,8 +138,24 @@ def quantised_volume(left, right, ndisp, cost, window, levels, fast=True):
 def sums_fit_uint16(spec, cost, paths, P1, P2, p1_rel, p2_rel) -> bool:
     """Whether the path values and sums of ``cost`` with the method ``spec``'s penalties fit
     uint16 (:func:`quantisation`): every path value is below C's levels + P2, so the sums of
-    ``paths`` of them are below 65535."""
-    return quantisation(cost, penalties(spec, cost, P1, P2, p1_rel, p2_rel)[1], paths)[1]
+    ``paths`` of them are below 65535. A cost not known (None): False, the wide case."""
+    return cost is not None and quantisation(cost, penalties(spec, cost, P1, P2, p1_rel, p2_rel)[1], paths)[1]
+
+
+#: The options a semi-global method's memory model reads (:func:`memory_model`).
+MEMORY_OPTIONS = ("cost", "paths", "P1", "P2", "p1_rel", "p2_rel")
+
+
+def memory_model(spec_of, volume_bytes):
+    """A semi-global method's memory model (:attr:`~stereomatch.spec.MethodSpec.memory` with
+    :data:`MEMORY_OPTIONS`): ``volume_bytes(h, w, ndisp, narrow)`` with ``narrow`` whether its
+    sums fit uint16 for the bound cost (:func:`sums_fit_uint16`; ``spec_of()`` the method's spec,
+    defined after the model)."""
+
+    def model(h, w, ndisp, cost=None, paths=8, P1=None, P2=None, p1_rel=None, p2_rel=None):
+        return volume_bytes(h, w, ndisp, sums_fit_uint16(spec_of(), cost, paths, P1, P2, p1_rel, p2_rel))
+
+    return model
 
 
 def _levels(hi_rel_p2: float, npaths: int) -> int:

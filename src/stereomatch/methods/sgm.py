@@ -43,16 +43,17 @@ import numpy as np
 from ..spec import MethodSpec, OptionError
 from .semiglobal import (
     DIRECTIONS,
+    MEMORY_OPTIONS,
     OPTIONS,
     PENALTIES,
     PENALTY_GRIDS,
     REFINE,
     REFINE_GRIDS,
     check_penalties,
+    memory_model,
     quantisation,
     quantised_volume,
     run_budgeted,
-    sums_fit_uint16,
 )
 from .semiglobal import path_start as _start
 from .semiglobal import path_step as _step
@@ -209,10 +210,8 @@ def sgm_volume(left, right, *, cost, ndisp, paths, P1, P2, p2_adapt, p2_gamma, w
     return S, scale
 
 
-def _model(h, w, ndisp, cost=None, paths=8, P1=None, P2=None, p1_rel=None, p2_rel=None):
-    """The memory model with the sums' width of ``cost`` (None, a cost not known: uint32)."""
-    narrow = cost is not None and sums_fit_uint16(SPEC, cost, paths, P1, P2, p1_rel, p2_rel)
-    return memory_needed(h, w, ndisp, 2 if narrow else 4)
+#: The memory model with the sums' width of the bound cost (a cost not known: uint32).
+_model = memory_model(lambda: SPEC, lambda h, w, ndisp, narrow: memory_needed(h, w, ndisp, 2 if narrow else 4))
 
 
 def _match(left, right, want_right, *, cost, ndisp, paths, P1, P2, p1_rel, p2_rel, p2_adapt, p2_gamma, window,
@@ -255,7 +254,7 @@ SPEC = MethodSpec(
     options=OPTIONS,
     check=_check,
     memory=_model,  # uint16 sums where the cost's fit (census), else uint32
-    memory_options=("cost", "paths", "P1", "P2", "p1_rel", "p2_rel"),
+    memory_options=MEMORY_OPTIONS,
     # measured (core-s, 2-core reference machine, without refinement; its speed varies 2x
     # between runs): census 2.9-6.6 per GD on 2990 x 316 strips at ndisp 800 (the median of ten
     # full-geometry runs, benchmarks/bench_fullsize.py, fits 6), most of the spread first-touch
