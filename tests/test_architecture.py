@@ -72,8 +72,8 @@ def test_no_cost_module_names_a_method():
 # ---------------------------------------------------------------------------------------------
 LAYERS = [
     # 0: no stereomatch module above; scoring depends on no step
-    {"spec", "io", "memory", "_kernels", "features", "texture", "difficulty", "families", "metrics", "presets",
-     "directions", "support", "discovery", "depth", "disparity", "confidence", "bands", "match_checks",
+    {"spec", "option_spec", "io", "memory", "_kernels", "features", "texture", "difficulty", "families", "metrics",
+     "presets", "directions", "support", "discovery", "depth", "disparity", "confidence", "bands", "match_checks",
      "disparity_range", "bound", "selections"},
     {"costs", "aggregation", "datasets", "preprocess"},  # 1: ingredients
     {"methods", "refinement"},  # 2: the steps
