@@ -9,8 +9,9 @@ split's tune side (``benchmarks/results/protocol.json``) on every *test* scene: 
 chosen, and once per variant: ``+step`` inserts the step right after ``lr_check`` (the step's own
 options at their defaults, which no real test scene shaped), ``-step`` removes it (each
 refinement step off, one at a time), ``chain=a+b+...`` replaces the chain (``chain=sgm``: the
-semi-global methods' own chain, given to a paper method), ``selection=<fit>`` another sub-pixel
-fit of the selection (``selection=equiangular``), the same chain. The defaults run every one of these
+semi-global methods' own chain, given to a paper method), ``<option>=<value>`` one option of the
+method or its steps set otherwise, the same chain (``selection=equiangular``: another sub-pixel
+fit; ``view_propagation=false``; the value read as YAML). The defaults run every one of these
 (:data:`LABELS`, :data:`VARIANTS`). Each map is scored by the project's one hole rule
 (:func:`stereomatch.metrics.evaluate`).
 
@@ -23,6 +24,9 @@ With ``--pandora-check`` it adds the cross-implementation check: SGM configured 
 census 5x5 + SGM (P1 8, P2 32 in census bits, constant P2, 8 paths, integer winner, no
 refinement) beside Pandora's own run of that pipeline on the same test scenes (its records in
 protocol.json): the two implementations should agree closely.
+
+With ``--side tune`` the same runs go on each split's *tune* scenes instead (in-sample: the
+protocol's rule for choosing a default between two variants; ``ablation-tune.json``).
 
 Writes ``benchmarks/results/ablation.json`` (``--merge``: replacing only the rows run); ``make
 docs`` renders its table into ``benchmarks/results/protocol.md``, with the paired difference's
@@ -37,11 +41,14 @@ import sys
 import warnings
 from pathlib import Path
 
+import yaml
+
 from stereomatch import match, metrics, protocol
 from stereomatch.registry import check_options
 
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "benchmarks" / "results" / "ablation.json"
+OUT_TUNE = ROOT / "benchmarks" / "results" / "ablation-tune.json"
 WORK = ROOT / "benchmarks_out"
 LABELS = ("sgm-census", "bp-census")
 METRICS = ("bad0.5_nonocc", "bad1_nonocc", "bad2_nonocc", "bad4_nonocc", "avgerr_nonocc")
@@ -133,15 +140,18 @@ def main(argv=None) -> int:
     ap.add_argument("--pandora-check", action="store_true", help="also: SGM as Pandora's census5 + SGM")
     ap.add_argument("--colour", action="store_true", help="also: COLOUR_LABELS gray against colour")
     ap.add_argument("--merge", action="store_true", help="keep the --out file's other rows, replace the ones run")
-    ap.add_argument("--out", default=str(OUT))
+    ap.add_argument("--side", choices=("test", "tune"), default="test", help="the splits' side to run on")
+    ap.add_argument("--out", default=None, help=f"default: {OUT.name} ({OUT_TUNE.name} with --side tune)")
     args = ap.parse_args(argv)
+    args.out = args.out or str(OUT_TUNE if args.side == "tune" else OUT)
     doc = protocol.load(args.protocol)
     result = json.loads(Path(args.results).read_text())
     chosen = {s["name"]: s["chosen"] for s in result["splits"]}
     out = dict(metrics=list(METRICS), splits=[])
     for name in args.splits or protocol.splits(doc):
         split = next(s for s in result["splits"] if s["name"] == name)
-        scenes = protocol.load_scenes(protocol.split(doc, name).test, WORK / "scenes", colour=args.colour)
+        side = protocol.split(doc, name)
+        scenes = protocol.load_scenes(getattr(side, args.side), WORK / "scenes", colour=args.colour)
         records = []
         jobs = []
         for label in filter(None, args.labels.split(",")):
@@ -160,12 +170,14 @@ def main(argv=None) -> int:
                 warnings.simplefilter("ignore", FutureWarning)
                 base = values.get("refine") or check_options(method, values, cost=cost)["refine"]
                 for variant in wanted:
-                    same = variant in ("as chosen", "colour", "colour+vote") or variant.startswith("selection=")
+                    setting = "=" in variant and not variant.startswith("chain=")  # an option, the same chain
+                    same = variant in ("as chosen", "colour", "colour+vote") or setting
                     chain = list(base) if same else variant_chain(base, variant)
                     for s in scenes:
                         opts = dict(values, refine=chain)
-                        if variant.startswith("selection="):  # another sub-pixel fit, the same chain
-                            opts["selection"] = variant.partition("=")[2]
+                        if setting:
+                            key, _, text = variant.partition("=")
+                            opts[key] = yaml.safe_load(text)
                         if variant.startswith("colour"):
                             opts.update(colour_options(cost, values, chain, variant == "colour+vote"), colour=s.colour)
                         d = match(s.left, s.right, method=method, cost=cost, ndisp=s.ndisp, **opts)

@@ -118,3 +118,67 @@ def test_the_cli_gives_colour_views_to_a_method_that_uses_colour(tmp_path):
     args = ["match", str(tmp_path / "l.png"), str(tmp_path / "r.png"), "--ndisp", "16", "-o", str(out)]
     assert cli.main([*args, "--method", "patchmatch", "--cost", "native"]) == 0
     assert np.median(np.abs(io.read_pfm(out) - gt)[8:-8, 20:-8]) < 0.2
+
+
+# ---------------------------------------------------------------------------------------------
+# Both views searched together: view propagation
+# ---------------------------------------------------------------------------------------------
+def _both(left, right, **kw):
+    options = {k: o.default for k, o in patchmatch.OPTIONS.items()} | kw
+    return patchmatch.match_patchmatch_both(left, right, cost=None, ndisp=16, **options)
+
+
+def test_without_view_propagation_both_maps_are_two_separate_runs_bit_for_bit():
+    left, right, _ = slanted_pair(40, 60)
+    kw = dict(iterations=2, view_propagation=False)
+    dl, dr = _both(left, right, **kw)
+    options = {k: o.default for k, o in patchmatch.OPTIONS.items()} | kw
+    alone = patchmatch.match_patchmatch(left, right, cost=None, ndisp=16, **options)
+    mirrored = patchmatch.match_patchmatch(np.fliplr(right).copy(), np.fliplr(left).copy(), cost=None, ndisp=16,
+                                           **options)  # fmt: skip
+    np.testing.assert_array_equal(dl, alone)
+    np.testing.assert_array_equal(dr, np.fliplr(mirrored))
+
+
+def test_a_plane_in_the_other_view_is_the_same_surface_and_the_map_is_its_own_inverse():
+    w, y = 90, 7.0
+    a, b, c = 0.04, 0.03, 4.0  # left frame: d = a x + b y + c, matching right pixel x - d
+    a2, b2, c2 = patchmatch._other_view(a, b, c, w)
+    for x in (10.0, 45.5, 80.0):
+        d = a * x + b * y + c
+        xm = w - 1 - (x - d)  # the matched right pixel in the mirrored frame
+        assert abs(a2 * xm + b2 * y + c2 - d) < 1e-12  # the same disparity at the same point
+    np.testing.assert_allclose(patchmatch._other_view(a2, b2, c2, w), (a, b, c), rtol=0, atol=1e-12)
+    assert np.isnan(patchmatch._other_view(1.0, 0.0, 3.0, w)[0])  # a plane that folds the other view
+
+
+def test_view_propagation_hands_the_true_plane_to_the_pixels_it_matches():
+    left, right, _ = slanted_pair(30, 60)
+    h, w = left.shape
+    view = patchmatch._View(left, right, None, 10.0)
+    r, args = 5, (2, 0.9, 10.0, 2.0, 15.0)
+    view.planes[:] = (0.0, 0.0, 1.0)  # a wrong fronto-parallel plane everywhere
+    for y in range(h):
+        for x in range(w):
+            view.costs[y, x] = patchmatch._plane_cost(*view.images, x, y, 0.0, 0.0, 1.0, r, *args)
+    # the true left plane d = 0.04 x + 0.03 y + 4 as the right view holds it (its mirrored frame)
+    truth = np.empty((h, w, 3))
+    truth[:] = patchmatch._other_view(0.04, 0.03, 4.0, w)
+    before = view.costs.copy()
+    patchmatch._view_propagate(*view.images, view.planes, view.costs, truth, r, *args, patchmatch.MAX_SLANT)
+    assert np.all(view.costs <= before)  # a plane is kept only where it costs less
+    took = np.all(np.abs(view.planes - (0.04, 0.03, 4.0)) < 1e-12, axis=2)
+    assert took[6:-6, 20:-6].mean() > 0.95  # nearly every inner pixel is matched by a right pixel
+    assert np.all(took | np.all(view.planes == (0.0, 0.0, 1.0), axis=2))  # nothing else arrives
+
+
+def test_view_propagation_recovers_the_slanted_plane_and_agrees_across_views():
+    left, right, gt = slanted_pair()
+    inner = np.s_[8:-8, 20:-8]
+    dl, dr = _both(left, right, iterations=3)
+    err = np.abs(dl - gt)[inner]
+    assert np.median(err) < 0.1 and np.mean(err > 0.5) < 0.02, (np.median(err), np.mean(err > 0.5))
+    # the chain runs it: both maps from one search, the check labels its failures, the map is dense
+    d = match(left, right, method="patchmatch", cost="native", ndisp=16, iterations=3)
+    assert not np.isnan(d).any()
+    assert np.median(np.abs(d - gt)[inner]) < 0.1

@@ -10,7 +10,7 @@ from scipy import ndimage
 from stereomatch import match
 from stereomatch.methods.sgm import match_sgm_both
 from stereomatch.refinement import INVALID, MISMATCHED, OCCLUDED, VALID, RefineState, run
-from stereomatch.refinement.fill import fill, fill_reference, fill_rows
+from stereomatch.refinement.fill import fill, fill_reference, fill_rows, slopes
 from stereomatch.refinement.lr_check import classify, classify_reference
 from stereomatch.refinement.median import median
 from stereomatch.refinement.speckle import speckles
@@ -103,6 +103,31 @@ def test_fill_occlusions_from_the_background_mismatches_from_the_median():
     for n in (8, 16):
         np.testing.assert_array_equal(fill(m, lab, n), fill_reference(m, lab, n))
     assert not np.isnan(fill(m, lab, 16)).any()
+
+
+def test_slant_fill_continues_a_slanted_background_behind_an_occluder_as_its_plane():
+    ys, xs = np.mgrid[0:40, 0:60].astype(np.float32)
+    plane = 0.25 * xs + 0.1 * ys + 3.0  # the background
+    d = plane.copy()
+    d[10:30, 25:40] = 30.0  # a fronto-parallel occluder in front of it
+    d[10:30, 17:25] = np.nan  # the background it hides from the right view
+    d[20, 45:48] = np.nan  # and a small mismatch on the background
+    labels = np.where(np.isnan(d), MISMATCHED, VALID).astype(np.uint8)
+    labels[10:30, 17:25] = OCCLUDED
+    occ, mis = np.s_[10:30, 17:25], np.s_[20, 45:48]
+    g = slopes(d)
+    np.testing.assert_allclose(g[2:8, 2:15], np.broadcast_to([0.25, 0.1], (6, 13, 2)), atol=1e-5)
+    assert np.all(g[12:28, 27:38] == 0)  # the flat occluder
+    out = fill(d, labels, 16, slant=True)
+    np.testing.assert_allclose(out[occ], plane[occ], atol=1e-3)  # exactly its plane
+    np.testing.assert_allclose(out[mis], plane[mis], atol=1e-3)
+    copied = fill(d, labels, 16)
+    assert np.abs(copied[occ] - plane[occ]).max() > 1.0  # a copied value errs by slope x distance
+    np.testing.assert_array_equal(copied, fill(d, labels, 16, slant=False))
+    # through match: the step's option, refused where it means nothing
+    with pytest.raises(ValueError, match="fill.slant"):
+        match(np.zeros((20, 30)), np.zeros((20, 30)), method="sgm", cost="census", ndisp=8,
+              **{"fill.directions": 0, "fill.slant": True})  # fmt: skip
 
 
 def test_row_fill_takes_the_smaller_neighbour_and_median_keeps_holes():

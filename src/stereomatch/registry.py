@@ -142,7 +142,8 @@ def seconds_needed(method: str, values: Mapping[str, Any], h: int, w: int, ndisp
     """Estimated seconds of :func:`match` on one core of the reference machine: the method's
     model (with ``cost``'s rate where the method's depends on the cost), its aggregation step
     per slice cell, and each refinement step (a second run of the method and its aggregation
-    for a right map it cannot give from one computation, a stream of the slices for a step that
+    for a right map it cannot give from one computation, or what its ``match_both`` costs beyond
+    one run, a stream of the slices for a step that
     reads costs)."""
     spec = method_spec(method)
     gd = h * w * ndisp / 1e9
@@ -155,8 +156,8 @@ def seconds_needed(method: str, values: Mapping[str, Any], h: int, w: int, ndisp
     for r in values.get("refine", ()):
         st = refinement_spec(r)
         total += st.seconds_per_mp * h * w / 1e6
-        if st.needs_right_map and spec.match_both is None:
-            total += per_run
+        if st.needs_right_map:
+            total += per_run * (1.0 if spec.match_both is None else spec.match_both_runs)
         if st.reads_costs:
             total += _SLICE_SECONDS_PER_GD * gd + (aggregation_spec(agg).seconds_per_gd * gd if agg != "none" else 0)
     return float(total)

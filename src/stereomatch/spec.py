@@ -292,6 +292,9 @@ class MethodSpec:
         ``match_both(left, right, *, cost, ndisp, **options) -> (left_map, right_map)``: both
         views' maps from one computation (the left-right check uses it; otherwise the method
         is run again on the mirrored pair, as it also is when ``right_map`` is None).
+    match_both_runs : float
+        What ``match_both`` costs beyond one run, in runs of the method (0: the right map comes
+        almost free, as from SGM's sums; 1: both views are searched, as PatchMatch does).
     tune_space : mapping
         The main parameters and an ordered grid of values for each, searched by
         :func:`stereomatch.tuning.tune` (the same procedure for every method). A grid that
@@ -339,6 +342,7 @@ class MethodSpec:
     memory_options: tuple[str, ...] = ()
     check: Callable[[dict, str | None, str], None] | None = None
     match_both: Callable[..., tuple[np.ndarray, np.ndarray]] | None = None
+    match_both_runs: float = 0.0
     post_defaults: Mapping[str, Any] = dataclasses.field(default_factory=dict)
     tune_space: Mapping[str, tuple] = dataclasses.field(default_factory=dict)
     cost_defaults: Mapping[str, Mapping[str, Any]] = dataclasses.field(default_factory=dict)

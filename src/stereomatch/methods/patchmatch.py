@@ -25,10 +25,20 @@ Bleyer et al. sweep the image sequentially; here the pixels are updated in red-b
 (checkerboard) order as Gipuma does (Galliani, Lasinger & Schindler, ICCV 2015): all pixels of
 one colour at once, in parallel, reading only the other colour's planes, so the result does
 not depend on the number of threads. Random numbers are a hash of (seed, round, pixel, draw):
-the same inputs give the same map, bit for bit. View propagation (reusing the other view's
-planes) is left out: the refinement chain's left-right check runs the method on the mirrored
-pair, which gives the right view its own search. What fails that check is filled by the chain
-(``fill``: the background's disparity along the row) and smoothed by its median.
+the same inputs give the same map, bit for bit.
+
+4. **View propagation** (``view_propagation``, on by default): where the refinement chain
+   asks for the right view's map (its left-right check), both views are searched together —
+   the right view as the mirrored pair, with the same draws a separate run would make — and
+   after each round every pixel's plane is offered, transformed into the other view's frame
+   (the same surface: a right plane d = a' x + b' y + c' of the mirrored frame is the left
+   plane (-a', b', c' + a' (W - 1)) / (1 - a')), to the pixel of the other view it matches,
+   which keeps it where it costs less there. Each row of one view sends only to the same row
+   of the other, so the rows go in parallel and the result stays independent of the threads.
+   Without view propagation the two maps are those of two separate runs, bit for bit.
+
+What fails the left-right check is filled by the chain (``fill``: the background's disparity
+along the row) and smoothed by its median.
 
 Costs: ``native`` only (the cost above is part of the method).
 """
@@ -64,13 +74,15 @@ OPTIONS = {
                          lo=1, hi=64),
     "refine_draws": Option(3, "random plane changes tried per pixel and round", kind="int", lo=0, hi=32),
     "seed": Option(0, "seed of the random initialisation and changes", kind="int", lo=0),
+    "view_propagation": Option(True, "offer each plane to the pixel it matches in the other view, where both views "
+                               "are searched (the left-right check)", kind="bool"),
 }  # fmt: skip
 
 
 def memory_needed(h: int, w: int, ndisp: int) -> int:
-    """Peak bytes: the planes (3 float64) and costs (float64) per pixel, four float32 images,
-    the views and maps."""
-    return (32 + 16 + 48) * h * w
+    """Peak bytes: for each of the two views searched together (the left-right check), the
+    planes (3 float64) and costs (float64) per pixel, four float64 images and the maps."""
+    return 2 * (32 + 16 + 48) * h * w
 
 
 # ----------------------------------------------------------------------------------------------
@@ -200,6 +212,38 @@ def _sweep(I, G, Ir, Gr, wlut, planes, costs, colour, rnd, r, stride, alpha, tau
             costs[y, x] = best
 
 
+@numba.njit(cache=True, inline="always")
+def _other_view(a, b, c, w):  # pragma: no cover - compiled
+    """The plane of one view's frame in the other's (left <-> mirrored right; the map is its own
+    inverse); a plane that folds the other view (a >= 1) gives NaN."""
+    den = 1.0 - a
+    if den <= 0.0:
+        return np.nan, np.nan, np.nan
+    return -a / den, b / den, (c + a * (w - 1)) / den
+
+
+@numba.njit(cache=True, parallel=True, nogil=True)
+def _view_propagate(I, G, Ir, Gr, wlut, planes, costs, source, r, stride, alpha, tau_c, tau_g, dmax,
+                    max_slant):  # pragma: no cover - compiled  # fmt: skip
+    """Offer every plane of ``source`` (the other view's, in its own frame) to the pixel of this
+    view it matches, transformed into this view's frame; kept where it costs less. A row of the
+    other view matches only the same row here: one thread per row, each row in a fixed order."""
+    H, W = I.shape[0], I.shape[1]
+    for y in numba.prange(H):
+        for xs in range(W):
+            sa, sb, sc = source[y, xs, 0], source[y, xs, 1], source[y, xs, 2]
+            x = int(np.rint(W - 1 - xs + sa * xs + sb * y + sc))  # the pixel it matches, in this frame
+            if x < 0 or x >= W:
+                continue
+            a, b, c = _other_view(sa, sb, sc, W)
+            if not (abs(a) <= max_slant and abs(b) <= max_slant):  # NaN too
+                continue
+            m = _plane_cost(I, G, Ir, Gr, wlut, x, y, a, b, c, r, stride, alpha, tau_c, tau_g, dmax)
+            if m < costs[y, x]:
+                planes[y, x, 0], planes[y, x, 1], planes[y, x, 2] = a, b, c
+                costs[y, x] = m
+
+
 @numba.njit(cache=True, parallel=True, nogil=True)
 def _disparity(planes, out):  # pragma: no cover - compiled
     H, W = out.shape
@@ -216,46 +260,82 @@ def _gradient(img: np.ndarray) -> np.ndarray:
     return g
 
 
-def search(left, right, ndisp, *, window, stride, gamma, alpha, tau_col, tau_grad, iterations, refine_draws, seed,
-           colour=None):  # fmt: skip
-    """The planes (H, W, 3: a, b, c) and their costs (H, W) after the search above; with
-    ``colour`` ((H, W, 3) views) the weights and the intensity term compare colours (channel
-    means, so the same thresholds apply), the gradient term stays the gray views'."""
-    gl, gr = np.ascontiguousarray(left, np.float64), np.ascontiguousarray(right, np.float64)
-    G, Gr = _gradient(gl), _gradient(gr)
-    if colour is None:
-        I, Ir = gl[:, :, None], gr[:, :, None]
-    else:
-        I, Ir = (np.ascontiguousarray(c, np.float64) for c in colour)
-    h, w = gl.shape
-    wlut = np.exp(-np.arange(256, dtype=np.float64) / gamma)
-    planes = np.empty((h, w, 3), np.float64)
-    costs = np.empty((h, w), np.float64)
+class _View:
+    """One view's side of the search: its images, weights, planes (H, W, 3: a, b, c) and costs
+    (H, W), matched against the other view."""
+
+    def __init__(self, gray, other, colour, gamma):
+        gl, gr = np.ascontiguousarray(gray, np.float64), np.ascontiguousarray(other, np.float64)
+        G, Gr = _gradient(gl), _gradient(gr)
+        if colour is None:
+            I, Ir = gl[:, :, None], gr[:, :, None]
+        else:
+            I, Ir = (np.ascontiguousarray(c, np.float64) for c in colour)
+        wlut = np.exp(-np.arange(256, dtype=np.float64) / gamma)
+        self.images = (I, G, Ir, Gr, wlut)
+        self.planes = np.empty((*gl.shape, 3), np.float64)
+        self.costs = np.empty(gl.shape, np.float64)
+
+
+def search_views(views, ndisp, *, window, stride, gamma, alpha, tau_col, tau_grad, iterations, refine_draws, seed,
+                 view_propagation=False):  # fmt: skip
+    """The search above on each of ``views`` ((gray, other, colour-or-None) triples: a view, the
+    view it is matched against, their colour views), with view propagation between the first
+    two when asked; each view's planes (H, W, 3: a, b, c) and costs (H, W)."""
+    sides = [_View(g, o, c, gamma) for g, o, c in views]
     r, dmax = window // 2, float(ndisp - 1)
     args = (r, stride, alpha, tau_col, tau_grad, dmax)
-    _init(I, G, Ir, Gr, wlut, planes, costs, *args, seed, MAX_SLANT)
+    for v in sides:
+        _init(*v.images, v.planes, v.costs, *args, seed, MAX_SLANT)
     dz, dn = dmax / 2.0, 1.0
     for it in range(iterations):
-        for colour in (0, 1):
-            _sweep(I, G, Ir, Gr, wlut, planes, costs, colour, 2 * it + colour + 1, *args, seed, refine_draws,
-                   max(dz, MIN_STEP), dn, MAX_SLANT)  # fmt: skip
+        for v in sides:
+            for colour in (0, 1):
+                _sweep(*v.images, v.planes, v.costs, colour, 2 * it + colour + 1, *args, seed, refine_draws,
+                       max(dz, MIN_STEP), dn, MAX_SLANT)  # fmt: skip
+        if view_propagation and len(sides) == 2:
+            for v, other in (sides, sides[::-1]):
+                _view_propagate(*v.images, v.planes, v.costs, other.planes, *args, MAX_SLANT)
         dz, dn = dz / 2.0, dn / 2.0
-    return planes, costs
+    return [(v.planes, v.costs) for v in sides]
+
+
+def search(left, right, ndisp, *, colour=None, view_propagation=False, **options):
+    """The planes (H, W, 3: a, b, c) and their costs (H, W) of the left view after the search
+    above; with ``colour`` ((H, W, 3) views) the weights and the intensity term compare colours
+    (channel means, so the same thresholds apply), the gradient term stays the gray views'."""
+    return search_views([(left, right, colour)], ndisp, **options)[0]
+
+
+def _map(planes, ndisp):
+    out = np.empty(planes.shape[:2], np.float32)
+    _disparity(planes, out)
+    return np.clip(out, np.float32(0), np.float32(ndisp - 1))
 
 
 def match_patchmatch(left, right, *, cost, ndisp, colour=None, **options):
     """PatchMatch Stereo disparity; (H, W) float64 inputs (and their colour, when given), (H, W)
     float32 output, sub-pixel."""
     planes, _ = search(left, right, ndisp, colour=colour, **options)
-    out = np.empty(left.shape, np.float32)
-    _disparity(planes, out)
-    return np.clip(out, np.float32(0), np.float32(ndisp - 1))
+    return _map(planes, ndisp)
+
+
+def match_patchmatch_both(left, right, *, cost, ndisp, colour=None, view_propagation=True, **options):
+    """Both views' maps ((H, W) float32 each, the right one in the right view's frame) from one
+    search of both views, with view propagation between them when ``view_propagation``."""
+    flip = np.fliplr
+    mirrored = None if colour is None else (flip(colour[1]).copy(), flip(colour[0]).copy())
+    views = [(left, right, colour), (flip(right).copy(), flip(left).copy(), mirrored)]
+    (pl, _), (pr, _) = search_views(views, ndisp, view_propagation=view_propagation, **options)
+    return _map(pl, ndisp), np.ascontiguousarray(flip(_map(pr, ndisp)))
 
 
 SPEC = MethodSpec(
     name="patchmatch",
     summary="PatchMatch Stereo (Bleyer et al. 2011): slanted support planes, adaptive weights, red-black search",
     match=match_patchmatch,
+    match_both=match_patchmatch_both,
+    match_both_runs=1.0,
     options=OPTIONS,
     costs=("native",),
     memory=memory_needed,

@@ -9,6 +9,13 @@ when only one is found; Hirschmüller's choice, which ignores a single low outli
 *mismatched* pixel, or one the method left invalid, lies inside a surface: it takes the median
 of the disparities found. A pixel whose walks all leave the image stays invalid.
 
+With ``fill.slant`` each disparity found is first carried along its walk by the slope of the
+surface it was found on — the plane fitted by least squares to the valid pixels of the 5 x 5
+window around it that lie within 1 px of its disparity — instead of being copied: a slanted
+background continues behind the occluder as the plane it is, where a copied value errs by the
+slope times the distance walked (Bleyer et al.'s plane-based filling, BMVC 2011, for a map
+without planes of its own). Slopes are bounded by 1 px per px.
+
 ``fill.directions`` 0 is the simpler rule along the row only: every invalid pixel takes the
 smaller of the nearest valid disparities to its left and right.
 """
@@ -25,11 +32,58 @@ from ..metrics import fill_rows  # the ``fill.directions`` 0 rule is the scoring
 from ..spec import Option, OptionError, RefinementSpec
 from . import OCCLUDED
 
-__all__ = ["fill", "fill_reference", "fill_rows", "nearest_along", "SPEC"]
+__all__ = ["fill", "fill_reference", "fill_rows", "nearest_along", "slopes", "SPEC"]
+
+
+#: Radius of the window a slope is fitted on, and the largest slope carried (px per px).
+SLOPE_RADIUS, MAX_SLOPE = 2, 1.0
 
 
 @numba.njit(cache=True, parallel=True, nogil=True)
-def _fill(disp, labels, dirs, occluded):  # pragma: no cover - compiled
+def _slopes(disp, r, same, bound):  # pragma: no cover - compiled
+    """Per valid pixel p, (dd/dx, dd/dy) of the least-squares plane through the valid pixels of
+    its (2r+1)^2 window within ``same`` of d_p (p included); 0 where they do not span a plane."""
+    h, w = disp.shape
+    out = np.zeros((h, w, 2), np.float32)
+    for y in numba.prange(h):
+        for x in range(w):
+            dp = disp[y, x]
+            if np.isnan(dp):
+                continue
+            n = sx = sy = sxx = syy = sxy = sz = sxz = syz = 0.0
+            for v in range(max(0, y - r), min(h, y + r + 1)):
+                for u in range(max(0, x - r), min(w, x + r + 1)):
+                    z = disp[v, u] - dp
+                    if not abs(z) <= same:  # NaN too
+                        continue
+                    a, b = u - x, v - y
+                    n += 1.0
+                    sx += a
+                    sy += b
+                    sxx += a * a
+                    syy += b * b
+                    sxy += a * b
+                    sz += z
+                    sxz += a * z
+                    syz += b * z
+            if n < 3.0:
+                continue
+            # centred normal equations of z = gx a + gy b + c
+            cxx, cyy, cxy = sxx - sx * sx / n, syy - sy * sy / n, sxy - sx * sy / n
+            cxz, cyz = sxz - sx * sz / n, syz - sy * sz / n
+            det = cxx * cyy - cxy * cxy
+            if det <= 1e-9 * max(1.0, cxx * cyy):
+                continue
+            gx = (cyy * cxz - cxy * cyz) / det
+            gy = (cxx * cyz - cxy * cxz) / det
+            out[y, x, 0] = min(max(gx, -bound), bound)
+            out[y, x, 1] = min(max(gy, -bound), bound)
+    return out
+
+
+@numba.njit(cache=True, parallel=True, nogil=True)
+def _fill(disp, labels, dirs, occluded, slopes):  # pragma: no cover - compiled
+    """``slopes`` (H, W, 2): each found disparity carried along its walk by them (zeros: copied)."""
     h, w = disp.shape
     n = dirs.shape[0]
     out = disp.copy()
@@ -45,7 +99,8 @@ def _fill(disp, labels, dirs, occluded):  # pragma: no cover - compiled
                 while 0 <= qy < h and 0 <= qx < w:
                     v = disp[qy, qx]
                     if not np.isnan(v):
-                        found[m] = v
+                        v += slopes[qy, qx, 0] * (x - qx) + slopes[qy, qx, 1] * (y - qy)
+                        found[m] = max(v, np.float32(0))
                         m += 1
                         break
                     qy += dy
@@ -62,11 +117,19 @@ def _fill(disp, labels, dirs, occluded):  # pragma: no cover - compiled
     return out
 
 
-def fill(disp, labels, directions: int = 16) -> np.ndarray:
+def slopes(disp: np.ndarray) -> np.ndarray:
+    """(H, W, 2) float32: the slopes ``fill.slant`` carries each valid pixel's disparity by (the
+    module docstring); zeros at invalid pixels."""
+    return _slopes(np.ascontiguousarray(disp, np.float32), SLOPE_RADIUS, 1.0, MAX_SLOPE)
+
+
+def fill(disp, labels, directions: int = 16, slant: bool = False) -> np.ndarray:
     """Invalid (NaN) pixels of ``disp`` (H, W) filled by the rule of the module docstring from
     ``labels`` (H, W) uint8 (:mod:`stereomatch.refinement` labels); (H, W) float32."""
+    disp = np.ascontiguousarray(disp, np.float32)
     dirs = np.array(DIRECTIONS[:directions], np.int64)
-    return _fill(np.ascontiguousarray(disp, np.float32), np.ascontiguousarray(labels, np.uint8), dirs, OCCLUDED)
+    g = slopes(disp) if slant else np.zeros((*disp.shape, 2), np.float32)
+    return _fill(disp, np.ascontiguousarray(labels, np.uint8), dirs, OCCLUDED, g)
 
 
 def nearest_along(disp: np.ndarray, directions: Sequence[tuple[int, int]]) -> np.ndarray:
@@ -107,14 +170,16 @@ def fill_reference(disp, labels, directions: int = 16) -> np.ndarray:
     return out
 
 
-def apply(state, directions):
+def apply(state, directions, slant=False):
     """The refinement step: fill; the filled pixels become valid."""
-    state.replace(fill_rows(state.disp) if directions == 0 else fill(state.disp, state.labels, directions))
+    state.replace(fill_rows(state.disp) if directions == 0 else fill(state.disp, state.labels, directions, slant))
 
 
 def _check(values, shape, prefix):
     if values["directions"] not in (0, 8, 16):
         raise OptionError(f"{prefix}.directions={values['directions']!r}: must be 0 (the row), 8 or 16")
+    if values.get("slant") and values["directions"] == 0:
+        raise OptionError(f"{prefix}.slant=True: needs fill.directions 8 or 16 (0 is the scoring's row rule)")
 
 
 SPEC = RefinementSpec(
@@ -128,7 +193,13 @@ SPEC = RefinementSpec(
             kind="int",
             lo=0,
             hi=16,
-        )
+        ),
+        "slant": Option(
+            False,
+            "carry each disparity found along its walk by its surface's fitted slope (plane-based "
+            "filling) instead of copying it",
+            kind="bool",
+        ),
     },  # fmt: skip
     check=_check,
     # the 0.3 spellings, deprecated
