@@ -9,6 +9,7 @@ from helpers import scores
 
 from stereomatch import match
 from stereomatch.methods import mgm
+from stereomatch.methods import more_global as mg
 
 
 def _oracle(C, img, dx, dy, p1, p2, gamma, adapt):
@@ -41,7 +42,7 @@ def _oracle(C, img, dx, dy, p1, p2, gamma, adapt):
     return np.array([[L(y, x) for x in range(W)] for y in range(H)], np.int64)
 
 
-@pytest.mark.parametrize("direction", mgm.DIRECTIONS)
+@pytest.mark.parametrize("direction", mg.DIRECTIONS)
 @pytest.mark.parametrize("adapt", [False, True])
 def test_recursion_against_the_definition_on_a_5x5x4_volume(rng, direction, adapt):
     C = rng.integers(0, 200, (5, 5, 4)).astype(np.uint16)
@@ -50,12 +51,12 @@ def test_recursion_against_the_definition_on_a_5x5x4_volume(rng, direction, adap
     want = _oracle(C, img, dx, dy, 15, 60, 16.0, adapt)
     L = np.empty(C.shape, np.int32)
     pen = (np.int32(15), np.int32(60), np.float32(16.0), adapt)
-    mgm._path(C, img, L, np.zeros(C.shape, np.uint32), dx, dy, *mgm.scan(dx, dy, 5, 5), *pen)
+    mg._path(C, img, L, np.zeros(C.shape, np.uint32), dx, dy, *mg.scan(dx, dy, 5, 5), *pen)
     np.testing.assert_array_equal(L, want)
-    np.testing.assert_array_equal(mgm.path_reference(C, img, dx, dy, 15, 60, 16.0, adapt), want)
+    np.testing.assert_array_equal(mg.path_reference(C, img, dx, dy, 15, 60, 16.0, adapt), want)
 
 
-@pytest.mark.parametrize("direction", mgm.DIRECTIONS)
+@pytest.mark.parametrize("direction", mg.DIRECTIONS)
 @pytest.mark.parametrize("adapt", [False, True])
 def test_the_parallel_kernels_equal_the_sequential_kernel_bit_for_bit(rng, direction, adapt):
     C = rng.integers(0, 3000, (23, 37, 9)).astype(np.uint16)  # not square: both wavefront kinds
@@ -64,9 +65,9 @@ def test_the_parallel_kernels_equal_the_sequential_kernel_bit_for_bit(rng, direc
     args = (np.int32(90), np.int32(700), np.float32(16.0), adapt)
     seq, par = np.empty(C.shape, np.int32), np.full(C.shape, -1, np.int32)
     s_seq, s_par = (np.full(C.shape, 7, np.uint32) for _ in range(2))  # each adds its L to S
-    mgm._path(C, img, seq, s_seq, dx, dy, *mgm.scan(dx, dy, 23, 37), *args)
-    a, b = mgm.wavefront(dx, dy)
-    mgm._path_parallel(C, img, par, s_par, dx, dy, *args)
+    mg._path(C, img, seq, s_seq, dx, dy, *mg.scan(dx, dy, 23, 37), *args)
+    a, b = mg.wavefront(dx, dy)
+    mg._path_parallel(C, img, par, s_par, dx, dy, *args)
     np.testing.assert_array_equal(par, seq)
     np.testing.assert_array_equal(s_par, s_seq)
     np.testing.assert_array_equal(s_seq, seq + 7)
@@ -76,49 +77,49 @@ def test_the_parallel_kernels_equal_the_sequential_kernel_bit_for_bit(rng, direc
 
 def _against_the_sequential_kernel(rng, direction, parallel):
     """``parallel(C, img, L, S, dx, dy, args)`` on a random volume (23 x 37, 9 disparities: not
-    square) gives the same L and S as :func:`mgm._path`, pixel after pixel."""
+    square) gives the same L and S as :func:`mg._path`, pixel after pixel."""
     C = rng.integers(0, 3000, (23, 37, 9)).astype(np.uint16)
     img = rng.uniform(0, 255, (23, 37)).astype(np.float32)
     dx, dy = direction
     args = (np.int32(90), np.int32(700), np.float32(16.0), True)
     seq, par = np.empty(C.shape, np.int32), np.full(C.shape, -1, np.int32)
     s_seq, s_par = (np.full(C.shape, 7, np.uint32) for _ in range(2))
-    mgm._path(C, img, seq, s_seq, dx, dy, *mgm.scan(dx, dy, 23, 37), *args)
+    mg._path(C, img, seq, s_seq, dx, dy, *mg.scan(dx, dy, 23, 37), *args)
     parallel(C, img, par, s_par, dx, dy, args)
     np.testing.assert_array_equal(par, seq)
     np.testing.assert_array_equal(s_par, s_seq)
 
 
-@pytest.mark.parametrize("direction", [d for d in mgm.DIRECTIONS if 0 in d])
+@pytest.mark.parametrize("direction", [d for d in mg.DIRECTIONS if 0 in d])
 @pytest.mark.parametrize("tile", [1, 5, 8, 64])
 def test_tiled_axis_paths_equal_the_sequential_kernel_bit_for_bit(rng, direction, tile):
     """An axis direction tile by tile (tiles that do and do not divide the image, one pixel,
     one tile for all)."""
 
     def tiles(C, img, L, S, dx, dy, args):
-        mgm._path_tiles(C, img, L, S, dx, dy, *mgm.wavefront(dx, dy), *mgm.scan(dx, dy, 23, 37), tile, *args)
+        mg._path_tiles(C, img, L, S, dx, dy, *mg.wavefront(dx, dy), *mg.scan(dx, dy, 23, 37), tile, *args)
 
     _against_the_sequential_kernel(rng, direction, tiles)
 
 
-@pytest.mark.parametrize("direction", [d for d in mgm.DIRECTIONS if 0 not in d])
+@pytest.mark.parametrize("direction", [d for d in mg.DIRECTIONS if 0 not in d])
 @pytest.mark.parametrize("pieces, depth", [(1, 1), (1, 7), (2, 3), (3, 4), (4, 2), (5, 1)])
 def test_diamond_blocks_of_diagonal_paths_equal_the_sequential_kernel_bit_for_bit(rng, direction, pieces, depth):
     """A diagonal direction a block of lines at a time, each block in trapezoids then the
     triangles between them (pieces as wide as the blocks are deep allow, a last piece narrower,
     one piece, one line per block)."""
-    a, b = mgm.wavefront(*direction)
+    a, b = mg.wavefront(*direction)
     assert -(-(37 if b != 0 else 23) // pieces) >= 2 * depth or pieces == 1  # the kernel's condition
 
     def blocks(C, img, L, S, dx, dy, args):
-        mgm._path_diamonds(C, img, L, S, dx, dy, a, b, pieces, depth, *args)
+        mg._path_diamonds(C, img, L, S, dx, dy, a, b, pieces, depth, *args)
 
     _against_the_sequential_kernel(rng, direction, blocks)
 
 
 def test_diamond_shape_keeps_every_piece_wide_enough():
     for n in (1, 5, 37, 64, 65, 130, 741, 2990):
-        pieces, depth = mgm._diamond_shape(n)
+        pieces, depth = mg._diamond_shape(n)
         width = -(-n // pieces)
         last = n - (pieces - 1) * width
         assert depth >= 1 and (pieces == 1 or (width >= 2 * depth and last >= depth)), n

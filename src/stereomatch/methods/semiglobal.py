@@ -181,20 +181,29 @@ def penalties(spec, cost, P1, P2, p1_rel, p2_rel) -> tuple[float, float]:
 FINE_LEVELS = 65535
 
 
-def quantisation(cost, p2: float, paths: int) -> tuple[int, bool]:
+def quantisation(cost, p2: float, paths: int, forbid: bool = False) -> tuple[int, bool]:
     """Levels of C over the cost's range, and whether the path sums S fit uint16 (else uint32).
 
     An integer pixel cost (census) takes an integer step that keeps it exact and sums that fit
     uint16 where they can; a continuous one the finest uint16 step (:data:`FINE_LEVELS`), its
-    sums in uint32."""
+    sums in uint32. With ``forbid`` C must also hold :func:`forbidden_level` (every path value
+    then stays below levels + 3 P2 + 1 instead of levels + P2)."""
     lo, hi = cost.range
+    k = 3 if forbid else 1
     if cost.integer:
-        levels = _levels(p2 / (hi - lo), paths)
+        levels = _levels(k * p2 / (hi - lo), paths)
         levels = max(int(hi - lo), int(levels // (hi - lo) * (hi - lo)))
     else:
-        levels = FINE_LEVELS
+        levels = FINE_LEVELS // 4 if forbid else FINE_LEVELS
     q2 = int(round(p2 * levels / (hi - lo)))
-    return levels, paths * (levels + q2) < 65535
+    return levels, paths * (levels + k * q2 + int(forbid)) < 65535
+
+
+def forbidden_level(levels: int, q2: int) -> int:
+    """A cost no path minimum ever takes: above C's levels + 2 P2, so a path value there (at
+    least this) exceeds every in-range value (at most C + P2) and every min + P2 (C's uint16
+    bounds it; :func:`quantisation` with ``forbid`` leaves room for it)."""
+    return min(65535, levels + 2 * q2 + 1)
 
 
 #: P1 and P2 as fractions of each cost's declared range, the defaults where a method sets none
