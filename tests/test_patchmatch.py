@@ -54,7 +54,7 @@ def test_a_plane_outside_the_search_range_costs_infinity():
     img = np.zeros((5, 9, 1))
     g = np.zeros((5, 9))
     lut = np.ones(256)
-    args = (img, g, img, g, lut, 4, 2)
+    args = (img, g, img, g, img, False, lut, 4, 2)
     assert patchmatch._plane_cost(*args, 0.0, 0.0, 9.0, 1, 1, 0.9, 10.0, 2.0, 8.0) == np.inf
     assert patchmatch._plane_cost(*args, 0.0, 0.0, 3.0, 1, 1, 0.9, 10.0, 2.0, 8.0) == 0.0
 
@@ -182,3 +182,45 @@ def test_view_propagation_recovers_the_slanted_plane_and_agrees_across_views():
     d = match(left, right, method="patchmatch", cost="native", ndisp=16, iterations=3)
     assert not np.isnan(d).any()
     assert np.median(np.abs(d - gt)[inner]) < 0.1
+
+
+# ---------------------------------------------------------------------------------------------
+# Support weights in CIELab
+# ---------------------------------------------------------------------------------------------
+def test_lab_weights_are_the_cielab_distance_against_a_direct_computation():
+    from skimage.color import rgb2lab
+
+    rng = np.random.default_rng(4)
+    rgb = rng.uniform(0, 255, (5, 7, 3))
+    lab = patchmatch.lab_view(rgb)
+    np.testing.assert_allclose(lab, rgb2lab(rgb / 255.0), rtol=0, atol=1e-12)
+    assert np.allclose(patchmatch.lab_view(np.full((1, 1, 3), 255.0)), [100.0, 0.0, 0.0], atol=0.01)  # white
+    gray = rgb.mean(axis=2)[:, :, None]
+    far = gray + 1000.0  # every sample's intensity term saturates: rho = tau_col (alpha 0)
+    g = np.zeros(gray.shape[:2])
+    gamma, tau = 7.0, 10.0
+    lut = np.exp(-np.arange(256) / gamma)
+    x, y = 3, 2
+    m = patchmatch._plane_cost(gray, g, far, g, lab, True, lut, x, y, 0.0, 0.0, 0.0, 1, 1, 0.0, tau, 2.0, 4.0)
+    want = 0.0
+    for yy in range(y - 1, y + 2):
+        for xx in range(x - 1, x + 2):
+            delta_e = np.sqrt(((lab[y, x] - lab[yy, xx]) ** 2).sum())
+            want += np.exp(-min(255, int(delta_e + 0.5)) / gamma) * tau
+    assert m == pytest.approx(want, rel=1e-12)
+    # the default compares the views' mean channel difference
+    m_rgb = patchmatch._plane_cost(gray, g, far, g, rgb, False, lut, x, y, 0.0, 0.0, 0.0, 1, 1, 0.0, tau, 2.0, 4.0)
+    want_rgb = sum(np.exp(-min(255, int(np.abs(rgb[y, x] - rgb[yy, xx]).mean() + 0.5)) / gamma) * tau
+                   for yy in range(y - 1, y + 2) for xx in range(x - 1, x + 2))  # fmt: skip
+    assert m_rgb == pytest.approx(want_rgb, rel=1e-12) and m_rgb != pytest.approx(m)
+
+
+def test_lab_weights_need_the_colour_views_and_change_the_map():
+    left, right, _ = slanted_pair(40, 60)
+    kw = dict(method="patchmatch", cost="native", ndisp=16, refine=[], iterations=2)
+    with pytest.raises(ValueError, match="lab option needs the colour views"):
+        match(left, right, lab=True, **kw)
+    colour = tuple(np.repeat(v[:, :, None], 3, axis=2) * np.array([1.0, 0.8, 0.6]) for v in (left, right))
+    a = match(left, right, colour=colour, **kw)
+    b = match(left, right, colour=colour, lab=True, **kw)
+    assert not np.array_equal(a, b)

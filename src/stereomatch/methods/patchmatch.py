@@ -6,7 +6,9 @@ over a window W_p around p,
     m(p, f) = Σ_{q ∈ W_p} w(p, q) ρ(q, q - d_f(q)),   w(p, q) = exp(-|I_p - I_q| / γ),
     ρ(q, q') = (1 - α) min(|I_q - I'_{q'}|, τ_col) + α min(|∇I_q - ∇I'_{q'}|, τ_grad),
 
-with the right view and its x-gradient sampled at the sub-pixel q' by linear interpolation
+(with ``lab`` the weight's distance is the CIELab ΔE of the colour views instead, as Yoon & Kweon's
+adaptive support weights measure it, CVPR 2005 / PAMI 2006), with the right view and its
+x-gradient sampled at the sub-pixel q' by linear interpolation
 (the paper's cost: on the colour views where :func:`stereomatch.match` is given them, each
 difference the mean over the channels; else on gray levels). A slanted plane
 fits slanted and curved surfaces, which fronto-parallel windows (BM, SGM's pixel costs) cut
@@ -74,6 +76,8 @@ OPTIONS = {
                          lo=1, hi=64),
     "refine_draws": Option(3, "random plane changes tried per pixel and round", kind="int", lo=0, hi=32),
     "seed": Option(0, "seed of the random initialisation and changes", kind="int", lo=0),
+    "lab": Option(False, "support weights from the CIELab distance of the colour views (Yoon & Kweon 2006) "
+                  "instead of their mean channel difference", kind="bool"),
     "view_propagation": Option(True, "offer each plane to the pixel it matches in the other view, where both views "
                                "are searched (the left-right check)", kind="bool"),
 }  # fmt: skip
@@ -101,22 +105,34 @@ def _uniform(seed, a, b, c):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, inline="always")
-def _plane_cost(I, G, Ir, Gr, wlut, x, y, a, b, c, r, stride, alpha, tau_c, tau_g, dmax):  # pragma: no cover
+def _plane_cost(
+    I, G, Ir, Gr, Iw, euclid, wlut, x, y, a, b, c, r, stride, alpha, tau_c, tau_g, dmax
+):  # pragma: no cover
     """m(p, f) of the plane (a, b, c) at p = (x, y); inf when d_f(p) leaves [0, dmax]. ``I``,
-    ``Ir``: (H, W, C) views (C = 1 gray, 3 colour: differences are channel means)."""
+    ``Ir``: (H, W, C) views (C = 1 gray, 3 colour: differences are channel means); the weights
+    compare ``Iw`` (H, W, K): the mean channel difference, or with ``euclid`` the Euclidean
+    distance (CIELab's ΔE)."""
     H, W, C = I.shape
     dp = a * x + b * y + c
     if dp < 0.0 or dp > dmax:
         return np.inf
     inv = 1.0 / C
+    K = Iw.shape[2]
+    kinv = 1.0 / K
     far = (1.0 - alpha) * tau_c + alpha * tau_g  # a sample outside the right view: the worst cost
     total = 0.0
     for yy in range(max(0, y - r), min(H, y + r + 1), stride):
         for xx in range(max(0, x - r), min(W, x + r + 1), stride):
             dist = 0.0
-            for ch in range(C):
-                dist += abs(I[y, x, ch] - I[yy, xx, ch])
-            w = wlut[min(255, int(dist * inv + 0.5))]
+            if euclid:
+                for ch in range(K):
+                    dist += (Iw[y, x, ch] - Iw[yy, xx, ch]) ** 2
+                dist = math.sqrt(dist)
+            else:
+                for ch in range(K):
+                    dist += abs(Iw[y, x, ch] - Iw[yy, xx, ch])
+                dist *= kinv
+            w = wlut[min(255, int(dist + 0.5))]
             xr = xx - (a * xx + b * yy + c)
             if xr < 0.0 or xr > W - 1:
                 total += w * far
@@ -153,7 +169,9 @@ def _random_normal(seed, i, k, t, max_slant):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, parallel=True, nogil=True)
-def _init(I, G, Ir, Gr, wlut, planes, costs, r, stride, alpha, tau_c, tau_g, dmax, seed, max_slant):  # pragma: no cover
+def _init(
+    I, G, Ir, Gr, Iw, euclid, wlut, planes, costs, r, stride, alpha, tau_c, tau_g, dmax, seed, max_slant
+):  # pragma: no cover
     H, W = I.shape[0], I.shape[1]
     for y in numba.prange(H):
         for x in range(W):
@@ -162,11 +180,13 @@ def _init(I, G, Ir, Gr, wlut, planes, costs, r, stride, alpha, tau_c, tau_g, dma
             nx, ny, nz = _random_normal(seed, i, 0, 1, max_slant)
             a, b, c = _plane_from(x, y, z, nx, ny, nz)
             planes[y, x, 0], planes[y, x, 1], planes[y, x, 2] = a, b, c
-            costs[y, x] = _plane_cost(I, G, Ir, Gr, wlut, x, y, a, b, c, r, stride, alpha, tau_c, tau_g, dmax)
+            costs[y, x] = _plane_cost(
+                I, G, Ir, Gr, Iw, euclid, wlut, x, y, a, b, c, r, stride, alpha, tau_c, tau_g, dmax
+            )
 
 
 @numba.njit(cache=True, parallel=True, nogil=True)
-def _sweep(I, G, Ir, Gr, wlut, planes, costs, colour, rnd, r, stride, alpha, tau_c, tau_g, dmax, seed,
+def _sweep(I, G, Ir, Gr, Iw, euclid, wlut, planes, costs, colour, rnd, r, stride, alpha, tau_c, tau_g, dmax, seed,
            draws, dz, dn, max_slant):  # pragma: no cover - compiled  # fmt: skip
     """Propagation then refinement for the pixels with (x + y) % 2 == colour, in parallel. They
     read the planes of the other colour only, so the order of the threads does not matter."""
@@ -185,7 +205,7 @@ def _sweep(I, G, Ir, Gr, wlut, planes, costs, colour, rnd, r, stride, alpha, tau
                 ca, cb, cc = planes[qy, qx, 0], planes[qy, qx, 1], planes[qy, qx, 2]
                 if ca == a and cb == b and cc == c:
                     continue
-                m = _plane_cost(I, G, Ir, Gr, wlut, x, y, ca, cb, cc, r, stride, alpha, tau_c, tau_g, dmax)
+                m = _plane_cost(I, G, Ir, Gr, Iw, euclid, wlut, x, y, ca, cb, cc, r, stride, alpha, tau_c, tau_g, dmax)
                 if m < best:
                     best, a, b, c = m, ca, cb, cc
             i = y * W + x
@@ -205,7 +225,7 @@ def _sweep(I, G, Ir, Gr, wlut, planes, costs, colour, rnd, r, stride, alpha, tau
                 if mz <= 0.0 or abs(mx) > max_slant * mz or abs(my) > max_slant * mz:
                     continue
                 ca, cb, cc = _plane_from(x, y, z2, mx, my, mz)
-                m = _plane_cost(I, G, Ir, Gr, wlut, x, y, ca, cb, cc, r, stride, alpha, tau_c, tau_g, dmax)
+                m = _plane_cost(I, G, Ir, Gr, Iw, euclid, wlut, x, y, ca, cb, cc, r, stride, alpha, tau_c, tau_g, dmax)
                 if m < best:
                     best, a, b, c = m, ca, cb, cc
             planes[y, x, 0], planes[y, x, 1], planes[y, x, 2] = a, b, c
@@ -223,7 +243,7 @@ def _other_view(a, b, c, w):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, parallel=True, nogil=True)
-def _view_propagate(I, G, Ir, Gr, wlut, planes, costs, source, r, stride, alpha, tau_c, tau_g, dmax,
+def _view_propagate(I, G, Ir, Gr, Iw, euclid, wlut, planes, costs, source, r, stride, alpha, tau_c, tau_g, dmax,
                     max_slant):  # pragma: no cover - compiled  # fmt: skip
     """Offer every plane of ``source`` (the other view's, in its own frame) to the pixel of this
     view it matches, transformed into this view's frame; kept where it costs less. A row of the
@@ -238,7 +258,7 @@ def _view_propagate(I, G, Ir, Gr, wlut, planes, costs, source, r, stride, alpha,
             a, b, c = _other_view(sa, sb, sc, W)
             if not (abs(a) <= max_slant and abs(b) <= max_slant):  # NaN too
                 continue
-            m = _plane_cost(I, G, Ir, Gr, wlut, x, y, a, b, c, r, stride, alpha, tau_c, tau_g, dmax)
+            m = _plane_cost(I, G, Ir, Gr, Iw, euclid, wlut, x, y, a, b, c, r, stride, alpha, tau_c, tau_g, dmax)
             if m < costs[y, x]:
                 planes[y, x, 0], planes[y, x, 1], planes[y, x, 2] = a, b, c
                 costs[y, x] = m
@@ -260,29 +280,43 @@ def _gradient(img: np.ndarray) -> np.ndarray:
     return g
 
 
+def lab_view(rgb: np.ndarray) -> np.ndarray:
+    """(H, W, 3) sRGB in grey-level units (0-255) -> CIELab (D65; L 0-100, a and b about
+    -128-127), float64 (scikit-image's exact conversion; OpenCV's float one differs by up to
+    0.2)."""
+    from skimage.color import rgb2lab
+
+    return np.ascontiguousarray(rgb2lab(np.clip(np.asarray(rgb, np.float64) / 255.0, 0.0, 1.0)), np.float64)
+
+
 class _View:
     """One view's side of the search: its images, weights, planes (H, W, 3: a, b, c) and costs
     (H, W), matched against the other view."""
 
-    def __init__(self, gray, other, colour, gamma):
+    def __init__(self, gray, other, colour, gamma, lab=False):
         gl, gr = np.ascontiguousarray(gray, np.float64), np.ascontiguousarray(other, np.float64)
         G, Gr = _gradient(gl), _gradient(gr)
         if colour is None:
             I, Ir = gl[:, :, None], gr[:, :, None]
         else:
             I, Ir = (np.ascontiguousarray(c, np.float64) for c in colour)
+        Iw = lab_view(colour[0]) if lab else I  # the support weights' colour space
         wlut = np.exp(-np.arange(256, dtype=np.float64) / gamma)
-        self.images = (I, G, Ir, Gr, wlut)
+        self.images = (I, G, Ir, Gr, Iw, lab, wlut)
         self.planes = np.empty((*gl.shape, 3), np.float64)
         self.costs = np.empty(gl.shape, np.float64)
 
 
 def search_views(views, ndisp, *, window, stride, gamma, alpha, tau_col, tau_grad, iterations, refine_draws, seed,
-                 view_propagation=False):  # fmt: skip
+                 view_propagation=False, lab=False):  # fmt: skip
     """The search above on each of ``views`` ((gray, other, colour-or-None) triples: a view, the
     view it is matched against, their colour views), with view propagation between the first
-    two when asked; each view's planes (H, W, 3: a, b, c) and costs (H, W)."""
-    sides = [_View(g, o, c, gamma) for g, o, c in views]
+    two when asked, support weights from CIELab with ``lab`` (each view's colour needed); each
+    view's planes (H, W, 3: a, b, c) and costs (H, W)."""
+    if lab and any(c is None for _, _, c in views):
+        raise ValueError("method 'patchmatch': its lab option needs the colour views: match(..., colour=(left_rgb, "
+                         "right_rgb))")  # fmt: skip
+    sides = [_View(g, o, c, gamma, lab) for g, o, c in views]
     r, dmax = window // 2, float(ndisp - 1)
     args = (r, stride, alpha, tau_col, tau_grad, dmax)
     for v in sides:
