@@ -15,7 +15,9 @@ fit; ``view_propagation=false``; the value read as YAML). The defaults run every
 (:data:`LABELS`, :data:`VARIANTS`). Each map is scored by the project's one hole rule
 (:func:`stereomatch.metrics.evaluate`).
 
-With ``--colour`` it adds colour against gray (:data:`COLOUR_LABELS`): the same tune-side values
+With ``--colour`` it adds colour against gray (:data:`COLOUR_LABELS`, or ``--colour-labels``;
+PatchMatch's variants: its own cost and weights on the colour views, and ``colour+lab`` its
+weights in CIELab): the same tune-side values
 with AD-Census's AD over RGB (``adcensus.colour``) and the cross arms bounded on RGB
 (``cbca.colour``), as Mei et al. and Zhang et al. define them; ``colour+vote`` bounds the voting
 step's regions on RGB too (``vote.colour``).
@@ -61,6 +63,9 @@ VARIANTS = {
 PAPER_WITH_CHAIN = ("bm", "bmdp", "bp", "gf", "hog", "dwac")
 #: The combinations whose cost or aggregation reads colour, run gray (as chosen) and in colour.
 COLOUR_LABELS = ("sgm-adcensus", "sgm+cbca-census")
+#: Their colour variants (default: colour, colour+vote); PatchMatch's cost and weights read the
+#: colour views themselves, ``colour+lab`` its weights in CIELab.
+COLOUR_VARIANTS = {"patchmatch-native": ("colour", "colour+lab")}
 #: SGM as Pandora 1.9's census 5x5 + SGM (its libSGM defaults), no refinement.
 AS_PANDORA = {"census.window": (5, 5), "P1": 8.0, "P2": 32.0, "p2_adapt": False, "paths": 8, "subpixel": False,
               "refine": ()}  # fmt: skip
@@ -139,6 +144,7 @@ def main(argv=None) -> int:
     ap.add_argument("--paper-chain", action="store_true", help="also: the paper's best per cost with SGM's chain")
     ap.add_argument("--pandora-check", action="store_true", help="also: SGM as Pandora's census5 + SGM")
     ap.add_argument("--colour", action="store_true", help="also: COLOUR_LABELS gray against colour")
+    ap.add_argument("--colour-labels", default=",".join(COLOUR_LABELS), help="with --colour: these instead")
     ap.add_argument("--merge", action="store_true", help="keep the --out file's other rows, replace the ones run")
     ap.add_argument("--side", choices=("test", "tune"), default="test", help="the splits' side to run on")
     ap.add_argument("--out", default=None, help=f"default: {OUT.name} ({OUT_TUNE.name} with --side tune)")
@@ -161,7 +167,8 @@ def main(argv=None) -> int:
             for label in dict.fromkeys(split["best_paper_per_cost"].values()):
                 jobs.append((label, ["as chosen", "chain=sgm"]))
         if args.colour:
-            jobs += [(label, ["as chosen", "colour", "colour+vote"]) for label in COLOUR_LABELS]
+            jobs += [(label, ["as chosen", *COLOUR_VARIANTS.get(label, ("colour", "colour+vote"))])
+                     for label in filter(None, args.colour_labels.split(","))]  # fmt: skip
         for label, wanted in jobs:
             method, cost = label.rsplit("-", 1)
             method = method.partition("+")[0]  # sgm+cbca: the variant's options are in the chosen values
@@ -171,7 +178,7 @@ def main(argv=None) -> int:
                 base = values.get("refine") or check_options(method, values, cost=cost)["refine"]
                 for variant in wanted:
                     setting = "=" in variant and not variant.startswith("chain=")  # an option, the same chain
-                    same = variant in ("as chosen", "colour", "colour+vote") or setting
+                    same = variant in ("as chosen", "colour", "colour+vote", "colour+lab") or setting
                     chain = list(base) if same else variant_chain(base, variant)
                     for s in scenes:
                         opts = dict(values, refine=chain)
@@ -180,6 +187,8 @@ def main(argv=None) -> int:
                             opts[key] = yaml.safe_load(text)
                         if variant.startswith("colour"):
                             opts.update(colour_options(cost, values, chain, variant == "colour+vote"), colour=s.colour)
+                            if variant == "colour+lab":
+                                opts["lab"] = True
                         d = match(s.left, s.right, method=method, cost=cost, ndisp=s.ndisp, **opts)
                         records.append(_record(label, variant, chain, s, d))
                     mean = sum(r["bad2_nonocc"] for r in records if r["label"] == label and r["variant"] == variant)
