@@ -112,10 +112,8 @@ def memory_needed(h: int, w: int, ndisp: int, narrow: bool = False) -> int:
     return mg.memory_needed(h, w, ndisp, narrow) + 8 * h * w
 
 
-def _model(h, w, ndisp, cost=None, paths=8, P1=None, P2=None, p1_rel=None, p2_rel=None):
-    narrow = cost is not None and sg.quantisation(cost, sg.penalties(SPEC, cost, P1, P2, p1_rel, p2_rel)[1],
-                                                  paths, forbid=True)[1]  # fmt: skip
-    return memory_needed(h, w, ndisp, narrow)
+#: The memory model with the sums' width of the bound cost, C holding the forbidden level.
+_model = sg.memory_model(lambda: SPEC, memory_needed, forbid=True)
 
 
 def _match(left, right, want_right, *, cost, ndisp, subpixel, memory_budget, reference, **kw):

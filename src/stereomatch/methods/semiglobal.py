@@ -135,25 +135,28 @@ def quantised_volume(left, right, ndisp, cost, window, levels, fast=True):
     return C, scale
 
 
-def sums_fit_uint16(spec, cost, paths, P1, P2, p1_rel, p2_rel) -> bool:
+def sums_fit_uint16(spec, cost, paths, P1, P2, p1_rel, p2_rel, forbid: bool = False) -> bool:
     """Whether the path values and sums of ``cost`` with the method ``spec``'s penalties fit
-    uint16 (:func:`quantisation`): every path value is below C's levels + P2, so the sums of
-    ``paths`` of them are below 65535. A cost not known (None): False, the wide case."""
-    return cost is not None and quantisation(cost, penalties(spec, cost, P1, P2, p1_rel, p2_rel)[1], paths)[1]
+    uint16 (:func:`quantisation`, with ``forbid`` as there): every path value is below C's
+    levels + P2, so the sums of ``paths`` of them are below 65535. A cost not known (None):
+    False, the wide case."""
+    if cost is None:
+        return False
+    return quantisation(cost, penalties(spec, cost, P1, P2, p1_rel, p2_rel)[1], paths, forbid)[1]
 
 
 #: The options a semi-global method's memory model reads (:func:`memory_model`).
 MEMORY_OPTIONS = ("cost", "paths", "P1", "P2", "p1_rel", "p2_rel")
 
 
-def memory_model(spec_of, volume_bytes):
+def memory_model(spec_of, volume_bytes, forbid: bool = False):
     """A semi-global method's memory model (:attr:`~stereomatch.spec.MethodSpec.memory` with
     :data:`MEMORY_OPTIONS`): ``volume_bytes(h, w, ndisp, narrow)`` with ``narrow`` whether its
-    sums fit uint16 for the bound cost (:func:`sums_fit_uint16`; ``spec_of()`` the method's spec,
-    defined after the model)."""
+    sums fit uint16 for the bound cost (:func:`sums_fit_uint16`, with ``forbid`` for a method
+    that keeps per-pixel ranges; ``spec_of()`` the method's spec, defined after the model)."""
 
     def model(h, w, ndisp, cost=None, paths=8, P1=None, P2=None, p1_rel=None, p2_rel=None):
-        return volume_bytes(h, w, ndisp, sums_fit_uint16(spec_of(), cost, paths, P1, P2, p1_rel, p2_rel))
+        return volume_bytes(h, w, ndisp, sums_fit_uint16(spec_of(), cost, paths, P1, P2, p1_rel, p2_rel, forbid))
 
     return model
 
