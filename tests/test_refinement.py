@@ -272,6 +272,19 @@ def test_vote_redoes_only_pixels_near_a_new_fill_and_matches_the_reference():
         np.testing.assert_array_equal(vote(m, view, 4, **kw), vote_reference(m, view, 4, **kw))
 
 
+def test_vote_rounds_and_clips_votes_as_the_reference_does():
+    """Votes are the disparities rounded (half to even, as np.rint) and clipped to [0, ndisp - 1]:
+    fractional, exact-half and out-of-range values give the reference's map."""
+    rng = np.random.default_rng(11)
+    view = rng.integers(0, 2, (24, 30)).astype(np.float32) * 25
+    m = rng.choice(np.array([-1.5, -0.5, 0.5, 1.5, 2.5, 2.4, 2.6, 6.5, 7.5, 9.0], np.float32), view.shape)
+    m[rng.random(m.shape) < 0.4] = np.nan
+    kw = {"min_votes": 3, "ratio": 0.25, "iterations": 3, "arm": 5}
+    got = vote(m, view, 8, **kw)
+    np.testing.assert_array_equal(got, vote_reference(m, view, 8, **kw))
+    assert np.isnan(m).sum() > np.isnan(got).sum()  # something was filled
+
+
 def test_provenance_survives_every_step():
     """lr_check labels, fill fills: each filled pixel says it was filled and why; a filled pixel
     a later step removes takes the new reason."""

@@ -24,15 +24,27 @@ __all__ = ["vote", "vote_reference", "SPEC"]
 
 
 @numba.njit(cache=True, inline="always")
-def _count_row(disp, hist, qy, x0, x1, ndisp, sign):  # pragma: no cover - compiled
-    """Add (sign 1) or remove (-1) the valid votes of row ``qy``, columns [x0, x1]; their count."""
-    n = 0
+def _count_row(bins, hist, qy, x0, x1, sign):  # pragma: no cover - compiled
+    """Add (sign 1) or remove (-1) the votes of row ``qy``, columns [x0, x1] (the invalid pixels
+    into the last bin, which never wins); the number of pixels, signed. Even and odd columns
+    count into the two rows of ``hist`` (2, ndisp + 1): neighbours mostly agree, and repeated
+    increments of one bin would wait on each other."""
     for qx in range(x0, x1 + 1):
-        v = disp[qy, qx]
-        if not np.isnan(v):
-            hist[min(max(int(np.rint(v)), 0), ndisp - 1)] += sign
-            n += 1
-    return sign * n
+        hist[qx & 1, bins[qy, qx]] += sign
+    return sign * (x1 - x0 + 1)
+
+
+@numba.njit(cache=True, parallel=True, nogil=True)
+def _bins(disp, ndisp):  # pragma: no cover - compiled
+    """Each pixel's vote: its disparity rounded and clipped to [0, ndisp - 1], ndisp where
+    invalid (NaN); (H, W) int32. Rounded once per pass, not once per region that reads it."""
+    h, w = disp.shape
+    out = np.empty((h, w), np.int32)
+    for y in numba.prange(h):
+        for x in range(w):
+            v = disp[y, x]
+            out[y, x] = ndisp if np.isnan(v) else min(max(int(np.rint(v)), 0), ndisp - 1)
+    return out
 
 
 @numba.njit(cache=True, parallel=True, nogil=True)
@@ -44,9 +56,10 @@ def _vote_pass(disp, a, ndisp, min_votes, ratio, recheck):  # pragma: no cover -
     pixel shares with the previous one in its column are kept (a window sliding down)."""
     h, w = disp.shape
     out = disp.copy()
+    bins = _bins(disp, ndisp)
     for x in numba.prange(w):
-        hist = np.zeros(ndisp, np.int32)
-        total = 0
+        hist = np.zeros((2, ndisp + 1), np.int32)
+        total = 0  # pixels counted, valid or not (the valid ones: total less the last bins)
         lo, hi = 0, -1  # the rows counted in hist: none
         for y in range(h):
             if not np.isnan(disp[y, x]):
@@ -59,24 +72,26 @@ def _vote_pass(disp, a, ndisp, min_votes, ratio, recheck):  # pragma: no cover -
                 total = 0
                 lo, hi = y0, y0 - 1
             while lo < y0:
-                total += _count_row(disp, hist, lo, x - a[0, lo, x], x + a[1, lo, x], ndisp, -1)
+                total += _count_row(bins, hist, lo, x - a[0, lo, x], x + a[1, lo, x], -1)
                 lo += 1
             while lo > y0:
                 lo -= 1
-                total += _count_row(disp, hist, lo, x - a[0, lo, x], x + a[1, lo, x], ndisp, 1)
+                total += _count_row(bins, hist, lo, x - a[0, lo, x], x + a[1, lo, x], 1)
             while hi > y1:
-                total += _count_row(disp, hist, hi, x - a[0, hi, x], x + a[1, hi, x], ndisp, -1)
+                total += _count_row(bins, hist, hi, x - a[0, hi, x], x + a[1, hi, x], -1)
                 hi -= 1
             while hi < y1:
                 hi += 1
-                total += _count_row(disp, hist, hi, x - a[0, hi, x], x + a[1, hi, x], ndisp, 1)
-            if total <= min_votes:  # Mei et al.: more than tau_S votes
+                total += _count_row(bins, hist, hi, x - a[0, hi, x], x + a[1, hi, x], 1)
+            valid = total - hist[0, ndisp] - hist[1, ndisp]
+            if valid <= min_votes:  # Mei et al.: more than tau_S votes
                 continue
-            best = 0
+            best, most = 0, hist[0, 0] + hist[1, 0]
             for k in range(1, ndisp):
-                if hist[k] > hist[best]:
-                    best = k
-            if hist[best] > ratio * total:
+                n = hist[0, k] + hist[1, k]
+                if n > most:
+                    best, most = k, n
+            if most > ratio * valid:
                 out[y, x] = best
     return out
 
@@ -149,7 +164,7 @@ SPEC = RefinementSpec(
         "colour": Option(False, "vote only: regions bounded on the RGB channels (needs the colour views)", kind="bool"),
     },  # fmt: skip
     check=arm_check("arm"),
-    memory=lambda h, w, ndisp: 32 * h * w,  # the (4, H, W) int16 arms and two maps
+    memory=lambda h, w, ndisp: 36 * h * w,  # the (4, H, W) int16 arms, two maps and the int32 votes
     # the 0.3 spellings, deprecated
     legacy={
         "vote_intensity": "intensity",
