@@ -181,10 +181,11 @@ def stream_copy_bandwidth(mib: int = 256, repeat: int = 5) -> float:
 
 
 def sgm_bytes_per_cell(paths: int, s_bytes: int = 2, c_bytes: int = 2) -> int:
-    """Bytes through memory per cost cell for SGM: per path C read and S read and written (the
-    path's own L stays in a ring of rows that fits the cache) except the first path's S, written
-    only, C written once, S read once by the winner."""
-    return paths * (c_bytes + 2 * s_bytes) - s_bytes + c_bytes + s_bytes
+    """Bytes through memory per cost cell for SGM: the horizontal pair (one kernel, a row at a
+    time in cache) reads C and writes S once; every other path reads C and reads and writes S
+    (the path's own L stays in a ring of rows that fits the cache); C written once, S read once
+    by the winner."""
+    return (c_bytes + s_bytes) + (paths - 2) * (c_bytes + 2 * s_bytes) + c_bytes + s_bytes
 
 
 def main(argv=None):
@@ -351,8 +352,8 @@ def main(argv=None):
         "",
         f"Memory bandwidth, a STREAM-like copy of 256 MiB (read + write): {bandwidth / 1e9:.1f} GB/s. sgm-census "
         f"({sgm_paths} paths, uint16 C and S) moves at least {sgm_bytes_per_cell(sgm_paths)} bytes per cost cell "
-        "(per path C read, S read and written, the first path's S written only; C written once; S read by the "
-        f"winner): {moved / 1e9:.2f} GB for "
+        "(the horizontal pair C read and S written once; every other path C read, S read and written; C written "
+        f"once; S read by the winner): {moved / 1e9:.2f} GB for "
         f"the {cells / 1e6:.1f} M cells of Motorcycle, {moved / bandwidth:.3f} s at the bandwidth limit. Measured "
         f"without refinement (cost volume, paths, winner): {sec_raw:.3f} s, so the limit is reached to "
         f"**{moved / bandwidth / sec_raw:.0%}** (the rest: the census volume, the arithmetic of the recursion).",

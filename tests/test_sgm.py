@@ -17,12 +17,10 @@ def test_one_path_is_the_exact_scanline_minimum(rng):
     C = rng.integers(0, 20, (1, W, D)).astype(np.uint16)
     img = np.zeros((1, W), np.float32)
     L = sgm.aggregate_path_reference(C, img, 1, 0, p1, p2, 1.0, False)[0]
-    S = np.zeros(C.shape, np.uint16)
-    sgm._aggregate_rows(C, S, img, 1, np.int32(p1), np.int32(p2), np.float32(1.0), False, False)
-    np.testing.assert_array_equal(S[0], L)  # compiled kernel = reference
-    junk = np.full(C.shape, 999, np.uint16)  # the first path writes its sums, whatever S held
-    sgm._aggregate_rows(C, junk, img, 1, np.int32(p1), np.int32(p2), np.float32(1.0), False, True)
-    np.testing.assert_array_equal(junk, S)
+    back = sgm.aggregate_path_reference(C, img, -1, 0, p1, p2, 1.0, False)[0]
+    junk = np.full(C.shape, 999, np.uint16)  # the horizontal pair writes its sums, whatever S held
+    sgm._aggregate_row_pair(C, junk, img, np.int32(p1), np.int32(p2), np.float32(1.0), False)
+    np.testing.assert_array_equal(junk[0], L + back)  # compiled kernel = reference
     offset = 0
     for x in range(W):
         best = {d: np.inf for d in range(D)}

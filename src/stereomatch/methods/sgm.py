@@ -83,20 +83,23 @@ def memory_needed(h: int, w: int, ndisp: int, s_bytes: int = 2) -> int:
 # compiled kernels
 # ----------------------------------------------------------------------------------------------
 @numba.njit(cache=True, parallel=True, nogil=True)
-def _aggregate_rows(C, S, img, dx, p1, p2, gamma, adapt, first):  # pragma: no cover - compiled
-    """Horizontal path (dx = +1 left to right, -1 right to left), rows in parallel; the ``first``
-    path writes S (it may hold anything), the others add to it."""
+def _aggregate_row_pair(C, S, img, p1, p2, gamma, adapt):  # pragma: no cover - compiled
+    """Both horizontal paths, rows in parallel: left to right writes S[y] (it may hold
+    anything), right to left adds to it, while the row's C and S are still in cache (two
+    separate passes read C twice and S once more from memory)."""
     H, W, D = C.shape
     for y in numba.prange(H):
         prev = np.empty(D, np.int32)
         cur = np.empty(D, np.int32)
-        x0 = 0 if dx > 0 else W - 1
-        m = _start(C[y, x0], prev, S[y, x0], D, first)
-        for k in range(1, W):
-            x = x0 + dx * k
-            q2 = _penalty2(p1, p2, gamma, adapt, img[y, x], img[y, x - dx])
-            m = _step(C[y, x], prev, m, cur, S[y, x], p1, q2, D, first)
-            prev, cur = cur, prev
+        for dx in (1, -1):
+            first = dx > 0
+            x0 = 0 if first else W - 1
+            m = _start(C[y, x0], prev, S[y, x0], D, first)
+            for k in range(1, W):
+                x = x0 + dx * k
+                q2 = _penalty2(p1, p2, gamma, adapt, img[y, x], img[y, x - dx])
+                m = _step(C[y, x], prev, m, cur, S[y, x], p1, q2, D, first)
+                prev, cur = cur, prev
 
 
 @numba.njit(cache=True, parallel=True, nogil=True)
@@ -200,11 +203,11 @@ def sgm_volume(left, right, *, cost, ndisp, paths, P1, P2, p2_adapt, p2_gamma, w
         for dx, dy in DIRECTIONS[:paths]:
             S += aggregate_path_reference(C, img, dx, dy, q1, q2, float(p2_gamma), p2_adapt)
         return S, scale
-    S = np.empty(C.shape, np.uint16 if fits_uint16 else np.uint32)  # written by the first path, (1, 0)
-    for k, (dx, dy) in enumerate(DIRECTIONS[:paths]):
-        if dy == 0:
-            _aggregate_rows(C, S, img, dx, np.int32(q1), np.int32(q2), gamma, p2_adapt, k == 0)
-        elif dx == 0:
+    S = np.empty(C.shape, np.uint16 if fits_uint16 else np.uint32)  # written by the horizontal pair
+    assert DIRECTIONS[:2] == ((1, 0), (-1, 0))  # every path set starts with the horizontal pair
+    _aggregate_row_pair(C, S, img, np.int32(q1), np.int32(q2), gamma, p2_adapt)
+    for dx, dy in DIRECTIONS[2:paths]:
+        if dx == 0:
             _aggregate_columns(C, S, img, dy, np.int32(q1), np.int32(q2), gamma, p2_adapt, _column_block(C.shape[1]))
         else:
             _aggregate_sweep(C, S, img, dx, dy, np.int32(q1), np.int32(q2), gamma, p2_adapt)
