@@ -33,13 +33,14 @@ _model = sg.memory_model(lambda: SPEC, memory_needed)
 
 
 def mgm_volume(left, right, *, cost, ndisp, paths, P1, P2, p1_rel, p2_rel, p2_adapt, p2_gamma, window,
-               reference=False):  # fmt: skip
+               reference=False, scratch=None):  # fmt: skip
     """The aggregated volume S (H, W, D; uint16 where the sums fit, else uint32; int64 with
-    ``reference``) and the scale."""
+    ``reference``) and the scale; its volumes a :class:`~stereomatch.scratch.Scratch`'s where
+    one is given."""
     p1, p2 = sg.penalties(SPEC, cost, P1, P2, p1_rel, p2_rel)
     levels, narrow = sg.quantisation(cost, p2, paths)
     window = cost.spec.pixel_window if window is None else window
-    C, scale = sg.quantised_volume(left, right, ndisp, cost, window, levels)
+    C, scale = sg.quantised_volume(left, right, ndisp, cost, window, levels, scratch=scratch)
     q1, q2 = int(round(p1 * scale)), int(round(p2 * scale))
     img = np.ascontiguousarray(left, np.float32)
     if reference:
@@ -47,7 +48,7 @@ def mgm_volume(left, right, *, cost, ndisp, paths, P1, P2, p1_rel, p2_rel, p2_ad
             path_reference(C, img, dx, dy, q1, q2, float(p2_gamma), p2_adapt) for dx, dy in DIRECTIONS[:paths]
         ), scale
     # L and S in uint16 where every sum fits (census): half the bytes each path moves
-    S = aggregate(C, img, paths, q1, q2, p2_gamma, p2_adapt, narrow)
+    S = aggregate(C, img, paths, q1, q2, p2_gamma, p2_adapt, narrow, scratch)
     return S, scale
 
 
@@ -56,9 +57,9 @@ def _match(left, right, want_right, *, cost, ndisp, paths, P1, P2, p1_rel, p2_re
     h, w = left.shape
     need = _model(h, w, ndisp, cost, paths, P1, P2, p1_rel, p2_rel)
     return sg.run_budgeted("mgm", (h, w), ndisp, need, memory_budget,
-                       lambda: mgm_volume(left, right, cost=cost, ndisp=ndisp, paths=paths, P1=P1, P2=P2,
-                                          p1_rel=p1_rel, p2_rel=p2_rel, p2_adapt=p2_adapt, p2_gamma=p2_gamma,
-                                          window=window, reference=reference),
+                       lambda ws: mgm_volume(left, right, cost=cost, ndisp=ndisp, paths=paths, P1=P1, P2=P2,
+                                             p1_rel=p1_rel, p2_rel=p2_rel, p2_adapt=p2_adapt, p2_gamma=p2_gamma,
+                                             window=window, reference=reference, scratch=ws),
                        want_right, subpixel, cost)  # fmt: skip
 
 

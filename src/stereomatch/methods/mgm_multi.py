@@ -120,7 +120,7 @@ def _match(left, right, want_right, *, cost, ndisp, subpixel, memory_budget, ref
     h, w = left.shape
     need = _model(h, w, ndisp, cost, kw["paths"], kw["P1"], kw["P2"], kw["p1_rel"], kw["p2_rel"])
     return sg.run_budgeted("mgm_multi", (h, w), ndisp, need, memory_budget,
-                           lambda: volume(left, right, cost=cost, ndisp=ndisp, **kw), want_right, subpixel,
+                           lambda _scratch: volume(left, right, cost=cost, ndisp=ndisp, **kw), want_right, subpixel,
                            cost)  # fmt: skip
 
 

@@ -292,12 +292,18 @@ def path_reference(C, img, dx, dy, p1, p2, gamma, adapt):
     return L
 
 
-def aggregate(C, img, paths: int, q1: int, q2: int, gamma: float, adapt: bool, narrow: bool) -> np.ndarray:
+def aggregate(C, img, paths: int, q1: int, q2: int, gamma: float, adapt: bool, narrow: bool,
+              scratch=None) -> np.ndarray:  # fmt: skip
     """S = Σ_r L_r over the first ``paths`` directions (:data:`DIRECTIONS`), in parallel: (H, W, D)
     uint16 where ``narrow`` (every sum fits), else uint32; ``C`` (H, W, D) uint16, ``img`` (H, W)
-    float32 (the adaptive P2's intensities)."""
-    S = np.zeros(C.shape, np.uint16 if narrow else np.uint32)
-    L = np.empty(C.shape, np.uint16 if narrow else np.int32)
+    float32 (the adaptive P2's intensities). S and the path volume L are the arrays "S" and "L"
+    of a :class:`~stereomatch.scratch.Scratch` where one is given."""
+    s_type, l_type = (np.uint16, np.uint16) if narrow else (np.uint32, np.int32)
+    if scratch is None:
+        S, L = np.zeros(C.shape, s_type), np.empty(C.shape, l_type)
+    else:
+        S, L = scratch.empty("S", C.shape, s_type), scratch.empty("L", C.shape, l_type)
+        S.fill(0)
     for dx, dy in DIRECTIONS[:paths]:
         _path_parallel(C, img, L, S, dx, dy, np.int32(q1), np.int32(q2), np.float32(gamma), adapt)
     return S

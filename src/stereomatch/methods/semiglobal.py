@@ -13,6 +13,7 @@ import numpy as np
 
 from ..directions import DIRECTIONS  # the 16 paths (shared with the fill step)
 from ..disparity import volume_maps, volume_winners
+from ..scratch import session as scratch_session
 from ..spec import Option, OptionError
 
 __all__ = ["DIRECTIONS", "REFINE", "REFINE_GRIDS", "OPTIONS", "PENALTIES", "GRID_CENTRES", "PENALTY_GRIDS",
@@ -117,16 +118,17 @@ def _scaled(vol, scale, out):  # pragma: no cover - compiled
                 out[y, x, d] = np.uint16(vol[y, x, d]) * scale
 
 
-def quantised_volume(left, right, ndisp, cost, window, levels, fast=True):
+def quantised_volume(left, right, ndisp, cost, window, levels, fast=True, scratch=None):
     """C as (H, W, D) uint16 with ``levels`` steps over the cost's range, and the step size.
 
     An integer cost that builds its whole pixel volume (:attr:`CostSpec.integer_volume`) is
     taken from it when the step is an integer (exact, no float slices); ``fast=False`` always
-    goes through the slices (the tests compare the two)."""
+    goes through the slices (the tests compare the two). With a :class:`~stereomatch.scratch.Scratch`
+    C is its array "C" (every cell written)."""
     lo, hi = cost.range
     scale = levels / (hi - lo)
     h, w = left.shape
-    C = np.empty((h, w, ndisp), np.uint16)
+    C = np.empty((h, w, ndisp), np.uint16) if scratch is None else scratch.empty("C", (h, w, ndisp), np.uint16)
     vol = cost.spec.integer_volume
     if fast and vol is not None and cost.aggregation is None and window == 1 and lo == 0 and float(scale).is_integer():
         if cost.spec.scaled_integer_volume is not None:  # the volume written once, already scaled
@@ -266,15 +268,18 @@ def check_penalties(values, prefix) -> None:
 def run_budgeted(method: str, shape, ndisp: int, need: int, memory_budget, volume, want_right: bool, subpixel: bool,
              cost=None):  # fmt: skip
     """A semi-global method's whole run: the budget check for ``need`` bytes (plus what the
-    cost's aggregation step holds) before any work, then ``volume()`` (the aggregated S and its
-    scale), then the disparity selection :func:`stereomatch.disparity.volume_maps`."""
+    cost's aggregation step holds) before any work, then ``volume(scratch)`` (the aggregated S
+    and its scale; ``scratch`` a :class:`~stereomatch.scratch.Scratch` for its volumes, kept for
+    the next call), then the disparity selection :func:`stereomatch.disparity.volume_maps`
+    (fresh maps: nothing of the scratch volumes leaves the session)."""
     from ..memory import check_budget
 
     if cost is not None and cost.aggregation is not None:
         need += cost.aggregation.spec.memory(*shape)
     check_budget(method, shape, ndisp, need, memory_budget)
-    S, _ = volume()
-    return volume_maps(S, want_right, subpixel, None if cost is None else cost.subpixel)
+    with scratch_session() as ws:
+        S, _ = volume(ws)
+        return volume_maps(S, want_right, subpixel, None if cost is None else cost.subpixel)
 
 
 #: The 0.4 names of :func:`stereomatch.disparity.volume_maps` and its kernel (the disparity

@@ -189,12 +189,13 @@ def aggregate_path_reference(C, img, dx, dy, p1, p2, gamma, adapt):
 # driver
 # ----------------------------------------------------------------------------------------------
 def sgm_volume(left, right, *, cost, ndisp, paths, P1, P2, p2_adapt, p2_gamma, window, p1_rel=None, p2_rel=None,
-               reference=False, fast=True):  # fmt: skip
-    """The aggregated volume S (H, W, D) and the quantisation scale (S units per cost unit)."""
+               reference=False, fast=True, scratch=None):  # fmt: skip
+    """The aggregated volume S (H, W, D) and the quantisation scale (S units per cost unit);
+    C and S the arrays "C" and "S" of a :class:`~stereomatch.scratch.Scratch` where one is given."""
     p1, p2 = penalties(cost, P1, P2, p1_rel, p2_rel)
     levels, fits_uint16 = quantisation(cost, p2, paths)
     window = cost.spec.pixel_window if window is None else window
-    C, scale = quantised_volume(left, right, ndisp, cost, window, levels, fast=fast)
+    C, scale = quantised_volume(left, right, ndisp, cost, window, levels, fast=fast, scratch=scratch)
     q1, q2 = int(round(p1 * scale)), int(round(p2 * scale))
     img = np.ascontiguousarray(left, np.float32)
     gamma = np.float32(p2_gamma)
@@ -203,7 +204,8 @@ def sgm_volume(left, right, *, cost, ndisp, paths, P1, P2, p2_adapt, p2_gamma, w
         for dx, dy in DIRECTIONS[:paths]:
             S += aggregate_path_reference(C, img, dx, dy, q1, q2, float(p2_gamma), p2_adapt)
         return S, scale
-    S = np.empty(C.shape, np.uint16 if fits_uint16 else np.uint32)  # written by the horizontal pair
+    dtype = np.uint16 if fits_uint16 else np.uint32
+    S = np.empty(C.shape, dtype) if scratch is None else scratch.empty("S", C.shape, dtype)  # written by the pair
     assert DIRECTIONS[:2] == ((1, 0), (-1, 0))  # every path set starts with the horizontal pair
     _aggregate_row_pair(C, S, img, np.int32(q1), np.int32(q2), gamma, p2_adapt)
     for dx, dy in DIRECTIONS[2:paths]:
@@ -222,9 +224,9 @@ def _match(left, right, want_right, *, cost, ndisp, paths, P1, P2, p1_rel, p2_re
            subpixel, memory_budget, reference):  # fmt: skip
     h, w = left.shape
     return run_budgeted("sgm", (h, w), ndisp, _model(h, w, ndisp, cost, paths, P1, P2, p1_rel, p2_rel), memory_budget,
-                    lambda: sgm_volume(left, right, cost=cost, ndisp=ndisp, paths=paths, P1=P1, P2=P2, p1_rel=p1_rel,
-                                       p2_rel=p2_rel, p2_adapt=p2_adapt, p2_gamma=p2_gamma, window=window,
-                                       reference=reference),
+                    lambda ws: sgm_volume(left, right, cost=cost, ndisp=ndisp, paths=paths, P1=P1, P2=P2,
+                                          p1_rel=p1_rel, p2_rel=p2_rel, p2_adapt=p2_adapt, p2_gamma=p2_gamma,
+                                          window=window, reference=reference, scratch=ws),
                     want_right, subpixel, cost)  # fmt: skip
 
 
