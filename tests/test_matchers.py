@@ -162,3 +162,16 @@ def test_match_keeps_a_valid_sparse_result(monkeypatch):
     img = np.random.default_rng(0).uniform(0, 255, (20, 40))
     d = match(img, img, method="odd", cost="sad", ndisp=8, refine=[])
     assert d.dtype == np.float32 and np.isnan(d[:, :5]).all() and (d[:, 5:] == 3).all()
+
+
+def test_a_refused_map_names_how_many_disparities_are_out_of_range_and_the_first():
+    from stereomatch.match_checks import checked_result
+
+    d = np.full((4, 6), 2.0, np.float32)
+    d[0, :3] = np.nan
+    d[1, 4], d[2, 0], d[3, 5] = 8.0, -np.inf, 9.5  # three out of [0, 8), the first in C order 8
+    with pytest.raises(ValueError, match=r"^method 'x' returned 3 disparities outside \[0, ndisp=8\) \(e\.g\. 8\)"):
+        checked_result(d, "method 'x'", (4, 6), 8)
+    d[1, 4], d[2, 0], d[3, 5] = 7.99, 0.0, np.nan
+    assert checked_result(d, "method 'x'", (4, 6), 8) is d  # valid and float32: itself
+    np.testing.assert_array_equal(checked_result(np.asfortranarray(d), "m", (4, 6), 8), d)

@@ -6,6 +6,7 @@ least), each refused in one line naming what was wrong and who returned it.
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 
@@ -36,16 +37,28 @@ def checked_result(disp, who: str, shape: tuple[int, int], ndisp: int, what: str
     if disp.dtype == bool or not (np.issubdtype(disp.dtype, np.integer) or np.issubdtype(disp.dtype, np.floating)):
         raise ValueError(f"{who} returned a {what} of dtype {disp.dtype}, not real numbers")
     disp = disp.astype(np.float32, copy=False)
-    valid = ~np.isnan(disp)
-    bad = valid & ~((disp >= 0) & (disp < ndisp))
-    if bad.any():
-        v = disp[bad].flat[0]
-        raise ValueError(
-            f"{who} returned {np.count_nonzero(bad)} disparities outside [0, ndisp={ndisp}) (e.g. {v:g}) in its {what}"
-        )
-    if not valid.any():
+    n_valid, n_bad, v = _census_of_map(disp.reshape(-1) if disp.flags.c_contiguous else disp.ravel(), float(ndisp))
+    if n_bad:
+        raise ValueError(f"{who} returned {n_bad} disparities outside [0, ndisp={ndisp}) (e.g. {v:g}) in its {what}")
+    if not n_valid:
         raise ValueError(f"{who} returned a {what} with no valid disparity (all NaN)")
     return disp
+
+
+@numba.njit(cache=True, nogil=True)
+def _census_of_map(flat, ndisp):  # pragma: no cover - compiled
+    """One pass over a map's float32 values: how many are valid (not NaN), how many of those lie
+    outside [0, ndisp) (inf included), and the first of them (NaN where none)."""
+    n_valid, n_bad, first = 0, 0, np.float32(np.nan)
+    for v in flat:
+        if np.isnan(v):
+            continue
+        n_valid += 1
+        if not (v >= 0 and v < ndisp):
+            if n_bad == 0:
+                first = v
+            n_bad += 1
+    return n_valid, n_bad, first
 
 
 def check_colour(colour, shape) -> tuple[np.ndarray, np.ndarray] | None:
