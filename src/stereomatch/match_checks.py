@@ -47,17 +47,21 @@ def checked_result(disp, who: str, shape: tuple[int, int], ndisp: int, what: str
 
 @numba.njit(cache=True, nogil=True)
 def _census_of_map(flat, ndisp):  # pragma: no cover - compiled
-    """One pass over a map's float32 values: how many are valid (not NaN), how many of those lie
-    outside [0, ndisp) (inf included), and the first of them (NaN where none)."""
-    n_valid, n_bad, first = 0, 0, np.float32(np.nan)
-    for v in flat:
-        if np.isnan(v):
-            continue
-        n_valid += 1
-        if not (v >= 0 and v < ndisp):
-            if n_bad == 0:
+    """A map's float32 values: how many are valid (not NaN), how many of those lie outside
+    [0, ndisp) (inf included), and the first of them (NaN where none). The counts in one
+    branch-free pass (it vectorises); the first only where there is one."""
+    top = np.float32(ndisp)
+    n_valid, n_bad = 0, 0
+    for i in range(flat.size):
+        v = flat[i]
+        n_valid += 1 if v == v else 0
+        n_bad += 1 if (v < 0) | (v >= top) else 0  # False for NaN
+    first = np.float32(np.nan)
+    if n_bad:
+        for v in flat:
+            if v < 0 or v >= top:
                 first = v
-            n_bad += 1
+                break
     return n_valid, n_bad, first
 
 
