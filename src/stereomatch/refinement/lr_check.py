@@ -43,19 +43,16 @@ def _classify(left, right, t, ndisp):  # pragma: no cover - compiled
             xr = int(np.rint(x - d))
             if 0 <= xr < w and abs(right[y, xr] - d) <= t:  # NaN compares False
                 continue
-            out[y, x] = OCCLUDED_CODE
+            # does the epipolar line meet d_R at some k, or between k and k + 1? Every k is
+            # tested (no early exit: a branch-free loop that vectorises); NaN compares False
             n = min(ndisp, x + 1)
-            for k in range(n):  # does the epipolar line meet d_R at k, or between k and k + 1?
+            hit = abs((n - 1) - right[y, x - n + 1]) <= t / 2
+            for k in range(n - 1):
                 r = right[y, x - k]
+                r2 = right[y, x - k - 1]
                 f = k - r
-                if abs(f) <= t / 2:  # NaN compares False
-                    out[y, x] = MISMATCHED_CODE
-                    break
-                if k + 1 < n:
-                    r2 = right[y, x - k - 1]
-                    if f * (k + 1 - r2) < 0 and abs(r - r2) <= t:
-                        out[y, x] = MISMATCHED_CODE
-                        break
+                hit |= (abs(f) <= t / 2) | ((f * (k + 1 - r2) < 0) & (abs(r - r2) <= t))
+            out[y, x] = MISMATCHED_CODE if hit else OCCLUDED_CODE
     return out
 
 
