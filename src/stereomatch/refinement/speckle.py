@@ -10,6 +10,7 @@ for ``fill``). OpenCV works on 16 × the disparity as int16 (a 1/16 px grid), as
 from __future__ import annotations
 
 import cv2
+import numba
 import numpy as np
 
 from ..spec import Option, RefinementSpec
@@ -30,12 +31,39 @@ def speckles(disp, size: int, spread: float) -> np.ndarray:
     neighbours differ by at most ``spread`` px (``disp``: (H, W), NaN = invalid)."""
     if not 0 <= spread <= MAX_RANGE:
         raise ValueError(f"speckle.range={spread!r}: must be in [0, {MAX_RANGE:g}] px (OpenCV's int16 1/16-px grid)")
-    valid = ~np.isnan(disp)
-    if valid.any() and np.nanmax(np.abs(disp)) > _MAX_DISP:
+    disp = np.ascontiguousarray(disp, np.float32)
+    fixed = np.empty(disp.shape, np.int16)
+    if _to_grid(disp, fixed) > _MAX_DISP:
         raise ValueError(f"speckle: disparities beyond {_MAX_DISP:g} px do not fit OpenCV's int16 1/16-px grid")
-    fixed = np.where(valid, np.rint(np.nan_to_num(disp) * 16), _INVALID).astype(np.int16)
     cv2.filterSpeckles(fixed, _INVALID, int(size), int(round(spread * 16)))
-    return valid & (fixed == _INVALID)
+    return _removed(disp, fixed)
+
+
+@numba.njit(cache=True, nogil=True)
+def _to_grid(disp, fixed):  # pragma: no cover - compiled
+    """fixed = 16 x disp rounded (half to even), _INVALID where NaN, in one pass; returns the
+    largest |disp| of the valid pixels (0 where none; ``fixed`` is meaningless past the grid)."""
+    top = np.float32(0)
+    flat, out = disp.reshape(-1), fixed.reshape(-1)
+    for i in range(flat.size):
+        v = flat[i]
+        if v != v:
+            out[i] = _INVALID
+        else:
+            a = abs(v)
+            top = max(top, a)
+            out[i] = np.int16(np.rint(v * np.float32(16))) if a <= _MAX_DISP else 0
+    return top
+
+
+@numba.njit(cache=True, nogil=True)
+def _removed(disp, fixed):  # pragma: no cover - compiled
+    """The valid pixels ``filterSpeckles`` set to _INVALID: (H, W) bool."""
+    out = np.empty(disp.shape, np.bool_)
+    flat, f, o = disp.reshape(-1), fixed.reshape(-1), out.reshape(-1)
+    for i in range(flat.size):
+        o[i] = (flat[i] == flat[i]) & (f[i] == _INVALID)
+    return out
 
 
 def apply(state, size, range):  # noqa: A002 - the option names
