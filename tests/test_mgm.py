@@ -91,13 +91,13 @@ def _against_the_sequential_kernel(rng, direction, parallel):
 
 
 @pytest.mark.parametrize("direction", [d for d in mg.DIRECTIONS if 0 in d])
-@pytest.mark.parametrize("tile", [1, 5, 8, 64])
+@pytest.mark.parametrize("tile", [(1, 1), (5, 5), (8, 8), (64, 64), (2, 11), (8, 37), (3, 1)])
 def test_tiled_axis_paths_equal_the_sequential_kernel_bit_for_bit(rng, direction, tile):
-    """An axis direction tile by tile (tiles that do and do not divide the image, one pixel,
-    one tile for all)."""
+    """An axis direction tile by tile (square and oblong tiles that do and do not divide the
+    image, one pixel, one tile for all, a whole row wide)."""
 
     def tiles(C, img, L, S, dx, dy, args):
-        mg._path_tiles(C, img, L, S, dx, dy, *mg.wavefront(dx, dy), *mg.scan(dx, dy, 23, 37), tile, *args)
+        mg._path_tiles(C, img, L, S, dx, dy, *mg.wavefront(dx, dy), *mg.scan(dx, dy, 23, 37), *tile, *args)
 
     _against_the_sequential_kernel(rng, direction, tiles)
 

@@ -141,8 +141,19 @@ def _path(C, img, L, S, dx, dy, row_major, so, si, p1, p2, gamma, adapt):  # pra
             _pixel(C, img, L, S, mins, x, y, dx, dy, p1, p2, gamma, adapt)
 
 
-#: Side of the tiles of :func:`_path_tiles`, px (the result does not depend on it).
-TILE = 32
+#: Rows of the tiles of :func:`_path_tiles` (the result does not depend on the tiles' shape).
+TILE_ROWS = 8
+
+
+def _tile_shape(width: int) -> tuple[int, int]:
+    """(rows, columns) of :func:`_path_tiles`'s tiles for rows of ``width`` pixels: short and
+    wide, four per thread across a row, so that a tile's pixels stream through memory a long run
+    of each row at a time (32 x 32 squares, 32 runs of 4.5 kB each, measured 2-3x slower on
+    Motorcycle: 30-43 ms a direction against 11-16) while the tile anti-diagonals keep every
+    thread busy."""
+    return TILE_ROWS, max(16, -(-width // (4 * numba.get_num_threads())))
+
+
 #: Lines per block of :func:`_path_diamonds` (the result does not depend on it).
 DEPTH = 32
 
@@ -172,16 +183,16 @@ def wavefront(dx: int, dy: int) -> tuple[int, int]:
 
 
 @numba.njit(cache=True, parallel=True, nogil=True)
-def _path_tiles(C, img, L, S, dx, dy, a, b, row_major, so, si, tile, p1, p2, gamma, adapt):  # pragma: no cover
-    """One axis direction, tile after tile: the image cut into ``tile`` x ``tile`` squares taken a
-    tile anti-diagonal ``a tx + b ty = t`` at a time, its tiles in parallel, each tile's pixels in
-    the :func:`scan` order. An axis direction's two predecessors are a row and a column
-    neighbour, so each lies in the same tile (earlier in the scan) or in a tile of a smaller t:
-    the same L bit for bit as :func:`_path`, with one barrier per tile anti-diagonal instead of
-    one per pixel anti-diagonal (what stalls beside another process)."""
+def _path_tiles(C, img, L, S, dx, dy, a, b, row_major, so, si, th, tw, p1, p2, gamma, adapt):  # pragma: no cover
+    """One axis direction, tile after tile: the image cut into ``th`` x ``tw`` (rows x columns)
+    tiles taken a tile anti-diagonal ``a tx + b ty = t`` at a time, its tiles in parallel, each
+    tile's pixels in the :func:`scan` order. An axis direction's two predecessors are a row and a
+    column neighbour, so each lies in the same tile (earlier in the scan) or in a tile of a
+    smaller t: the same L bit for bit as :func:`_path`, with one barrier per tile anti-diagonal
+    instead of one per pixel anti-diagonal (what stalls beside another process)."""
     H, W, D = C.shape
     mins = np.empty((H, W), np.int32)
-    TX, TY = -(-W // tile), -(-H // tile)
+    TX, TY = -(-W // tw), -(-H // th)
     t0 = min(0, a * (TX - 1)) + min(0, b * (TY - 1))
     t1 = max(0, a * (TX - 1)) + max(0, b * (TY - 1))
     for t in range(t0, t1 + 1):
@@ -190,8 +201,8 @@ def _path_tiles(C, img, L, S, dx, dy, a, b, row_major, so, si, tile, p1, p2, gam
             ty = (t - a * tx) * b  # b = ±1
             if ty < 0 or ty >= TY:
                 continue
-            y0, y1 = ty * tile, min(H, (ty + 1) * tile)
-            x0, x1 = tx * tile, min(W, (tx + 1) * tile)
+            y0, y1 = ty * th, min(H, (ty + 1) * th)
+            x0, x1 = tx * tw, min(W, (tx + 1) * tw)
             n_out, n_in = (y1 - y0, x1 - x0) if row_major else (x1 - x0, y1 - y0)
             for o in range(n_out):
                 for i in range(n_in):
@@ -252,7 +263,8 @@ def _path_parallel(C, img, L, S, dx, dy, p1, p2, gamma, adapt):
     (:func:`wavefront`) :data:`DEPTH` lines at a time (:func:`_path_diamonds`)."""
     a, b = wavefront(dx, dy)
     if dx == 0 or dy == 0:
-        _path_tiles(C, img, L, S, dx, dy, a, b, *scan(dx, dy, *C.shape[:2]), TILE, p1, p2, gamma, adapt)
+        _path_tiles(C, img, L, S, dx, dy, a, b, *scan(dx, dy, *C.shape[:2]), *_tile_shape(C.shape[1]), p1, p2, gamma,
+                    adapt)  # fmt: skip
     else:
         shape = _diamond_shape(C.shape[1] if b != 0 else C.shape[0])
         _path_diamonds(C, img, L, S, dx, dy, a, b, *shape, p1, p2, gamma, adapt)
