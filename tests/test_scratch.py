@@ -30,21 +30,34 @@ def test_a_session_reuses_the_last_sessions_array_of_the_same_shape_and_dtype():
             ws.empty("S", (1,), np.uint8)
 
 
-def test_what_is_kept_is_bounded_and_an_error_keeps_nothing(monkeypatch):
+def test_what_is_kept_is_bounded_least_recently_used_first_and_an_error_keeps_nothing(monkeypatch):
     monkeypatch.setattr(scratch, "KEEP_BYTES", 1000)
     with scratch.session() as ws:
         ws.empty("C", (2000,), np.uint8)
     assert scratch.kept_bytes() == 0  # over the bound: freed
     with scratch.session() as ws:
-        ws.empty("C", (100,), np.uint8)
-    assert scratch.kept_bytes() == 100
+        big = ws.empty("C", (600,), np.uint8)
+    with scratch.session() as ws:  # a small call between two large ones keeps the large array
+        small = ws.empty("C", (10,), np.uint8)
+    assert scratch.kept_bytes() == 610
+    with scratch.session() as ws:
+        assert ws.empty("C", (600,), np.uint8) is big
+    with scratch.session() as ws:
+        ws.empty("S", (390,), np.uint8)  # 1000 bytes kept: all stay
+    assert scratch.kept_bytes() == 1000
+    with scratch.session() as ws:
+        ws.empty("L", (1,), np.uint8)  # one byte over: the least recently used (small) goes
+    assert scratch.kept_bytes() == 991
+    with scratch.session() as ws:
+        assert ws.empty("C", (10,), np.uint8) is not small
+        assert ws.empty("S", (390,), np.uint8) is not None
+    assert scratch.kept_bytes() == 401  # big, now the least recently used, made room
+    with scratch.session() as ws:
+        assert ws.empty("C", (600,), np.uint8) is not big
     with pytest.raises(RuntimeError), scratch.session() as ws:
-        ws.empty("C", (100,), np.uint8)
+        ws.empty("C", (600,), np.uint8)
         raise RuntimeError
-    assert scratch.kept_bytes() == 0
-    with scratch.session() as ws:  # a session that borrows nothing frees what was kept
-        pass
-    assert scratch.kept_bytes() == 0
+    assert scratch.kept_bytes() == 400  # the lent array is freed with the error
 
 
 def test_threads_never_share_an_array():

@@ -1,20 +1,24 @@
 """Scratch volumes kept from one call to the next, per thread.
 
 The semi-global methods write every cell of their cost volume C and their sums S before they
-read it, so the arrays of the previous call serve the next one of the same shape and dtype. A
+read it, so the arrays of an earlier call serve a later one of the same shape and dtype. A
 fresh array costs the operating system a mapping and a zeroed page for every cell at first
 touch: about 3 ms per 50 MB volume on the 2-core reference machine, 5 to 8 % of sgm-census's
 time on Motorcycle (OpenCV's StereoSGBM keeps its buffer between calls for the same reason).
 
-What a session lends lives until it ends; then, where they add up to at most
-:data:`KEEP_BYTES`, the arrays are kept for the calling thread's next session (larger ones are
-freed: a full-size volume of gigabytes is not held between calls). :func:`clear` frees them.
-Every thread has its own arrays, so concurrent calls from threads never share one.
+What a session lends lives until it ends; then the arrays join the calling thread's kept ones,
+the least recently used of which are freed beyond :data:`KEEP_BYTES` (an array larger than
+that is never kept: a full-size volume of gigabytes is not held between calls). Arrays are
+kept by key, shape and dtype, so a small call between two large ones (a warm-up, the last
+strip of ``bands``) does not push the large ones out. The kept arrays are memory on top of a
+call's own (at most :data:`KEEP_BYTES`); :func:`clear` frees them. Every thread has its own,
+so concurrent calls from threads never share one.
 """
 
 from __future__ import annotations
 
 import threading
+from collections import OrderedDict
 from contextlib import contextmanager
 
 import numpy as np
@@ -30,36 +34,35 @@ _local = threading.local()
 class Scratch:
     """The arrays one session lends, by key (a name the caller chooses, unique in its session)."""
 
-    def __init__(self, kept: dict):
+    def __init__(self, kept: OrderedDict):
         self._kept = kept
         self.lent: dict = {}
 
     def empty(self, key: str, shape, dtype) -> np.ndarray:
-        """An uninitialised array of ``shape`` and ``dtype``: the one kept under ``key`` when it
-        has both, else a new one. The caller writes every cell it reads, and drops every
-        reference to it when the session ends."""
+        """An uninitialised array of ``shape`` and ``dtype``: a kept one of the same key, shape
+        and dtype where there is one, else a new one. The caller writes every cell it reads,
+        and drops every reference to it when the session ends."""
         if key in self.lent:
             raise ValueError(f"scratch key {key!r} lent twice in one session")
         shape, dtype = tuple(int(n) for n in shape), np.dtype(dtype)
-        a = self._kept.pop(key, None)
-        if a is None or a.shape != shape or a.dtype != dtype:
-            a = None  # the old one freed before the new one is allocated
+        a = self._kept.pop((key, shape, dtype.str), None)
+        if a is None:
             a = np.empty(shape, dtype)
         self.lent[key] = a
         return a
 
 
-def _kept() -> dict:
+def _kept() -> OrderedDict:
     kept = getattr(_local, "kept", None)
     if kept is None:
-        kept = _local.kept = {}
+        kept = _local.kept = OrderedDict()
     return kept
 
 
 @contextmanager
 def session():
-    """A :class:`Scratch` whose arrays are kept for this thread's next session when it ends
-    normally (at most :data:`KEEP_BYTES` of them; an error frees them)."""
+    """A :class:`Scratch` whose arrays are kept for this thread's later sessions when it ends
+    normally (an error frees them), the least recently used beyond :data:`KEEP_BYTES` freed."""
     kept = _kept()
     ws = Scratch(kept)
     ok = False
@@ -67,9 +70,13 @@ def session():
         yield ws
         ok = True
     finally:
-        kept.clear()  # what this session did not borrow again is freed
-        if ok and sum(a.nbytes for a in ws.lent.values()) <= KEEP_BYTES:
-            kept.update(ws.lent)
+        if ok:
+            for key, a in ws.lent.items():
+                if a.nbytes <= KEEP_BYTES:
+                    kept[(key, a.shape, a.dtype.str)] = a  # the most recent last
+            total = sum(a.nbytes for a in kept.values())
+            while total > KEEP_BYTES:
+                total -= kept.popitem(last=False)[1].nbytes
         ws.lent = {}
 
 
