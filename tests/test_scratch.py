@@ -89,3 +89,24 @@ def test_a_map_does_not_depend_on_the_call_before_it(method):
     match(a[0], a[1], **kw)
     assert scratch.kept_bytes() > 0
     np.testing.assert_array_equal(match(b[0], b[1], **kw), fresh)
+
+
+def test_a_large_array_of_a_new_shape_frees_its_keys_kept_arrays_first(monkeypatch):
+    """Strips of different heights, or another scene: the volumes of the earlier size are freed
+    before the new ones are made, so they never add to a call's peak; small ones (a warm-up on
+    a crop) free nothing."""
+    monkeypatch.setattr(scratch, "SMALL_BYTES", 100)
+    with scratch.session() as ws:
+        big = ws.empty("C", (400,), np.uint8)
+        other = ws.empty("S", (400,), np.uint8)
+    with scratch.session() as ws:
+        ws.empty("C", (50,), np.uint8)  # small: the big one stays
+    assert scratch.kept_bytes() == 850
+    with scratch.session() as ws:
+        assert ws.empty("C", (400,), np.uint8) is big
+    with scratch.session() as ws:
+        ws.empty("C", (300,), np.uint8)  # large and new: C's kept arrays (400 and 50) go first
+        assert scratch.kept_bytes() == 400  # S's stays
+    assert scratch.kept_bytes() == 700
+    with scratch.session() as ws:
+        assert ws.empty("S", (400,), np.uint8) is other

@@ -9,10 +9,13 @@ time on Motorcycle (OpenCV's StereoSGBM keeps its buffer between calls for the s
 What a session lends lives until it ends; then the arrays join the calling thread's kept ones,
 the least recently used of which are freed beyond :data:`KEEP_BYTES` (an array larger than
 that is never kept: a full-size volume of gigabytes is not held between calls). Arrays are
-kept by key, shape and dtype, so a small call between two large ones (a warm-up, the last
-strip of ``bands``) does not push the large ones out. The kept arrays are memory on top of a
-call's own (at most :data:`KEEP_BYTES`); :func:`clear` frees them. Every thread has its own,
-so concurrent calls from threads never share one.
+kept by key, shape and dtype, so a small call between two large ones (a warm-up on a crop)
+does not push the large ones out; a large array of a new shape frees its key's kept arrays
+before it is made (:data:`SMALL_BYTES`), so the volumes of an earlier size (the previous strip
+of ``bands``, another scene) never add to a call's peak. What stays on top of a call's own
+memory is at most :data:`KEEP_BYTES` of arrays under keys it does not use, and small ones;
+:func:`clear` frees them. Every thread has its own, so concurrent calls from threads never
+share one.
 """
 
 from __future__ import annotations
@@ -23,10 +26,12 @@ from contextlib import contextmanager
 
 import numpy as np
 
-__all__ = ["KEEP_BYTES", "Scratch", "session", "clear", "kept_bytes"]
+__all__ = ["KEEP_BYTES", "SMALL_BYTES", "Scratch", "session", "clear", "kept_bytes"]
 
 #: The most bytes of scratch arrays a thread keeps between sessions.
 KEEP_BYTES = 256 * 2**20
+#: A new array of at least this many bytes frees the kept arrays of its key before it is made.
+SMALL_BYTES = 2**20
 
 _local = threading.local()
 
@@ -47,6 +52,11 @@ class Scratch:
         shape, dtype = tuple(int(n) for n in shape), np.dtype(dtype)
         a = self._kept.pop((key, shape, dtype.str), None)
         if a is None:
+            if np.prod(shape, dtype=np.int64) * dtype.itemsize >= SMALL_BYTES:
+                # a large new one frees the key's other kept arrays first, so a call's volumes
+                # never sit beside those of an earlier size (strips of bands, another scene)
+                for k in [k for k in self._kept if k[0] == key]:
+                    del self._kept[k]
             a = np.empty(shape, dtype)
         self.lent[key] = a
         return a
