@@ -6,9 +6,11 @@
 1. The scikit-image Motorcycle (741 x 500, ndisp 70): each combination with its shipped defaults
    (refinement included) and cv2.StereoSGBM in MODE_SGBM (block 5, P1 = 8 * 25, P2 = 32 * 25,
    disp12MaxDiff 1, uniqueness 10, speckle 100 / 2: OpenCV's sample settings), each timed
-   in-process after a warm-up (the median of ``--repeat`` runs), with the thread counts used;
-   every run paired with an SGBM run just before it, and "x SGBM" the median of the paired
-   ratios (SGBM's row: the median of all its runs); bad-2 on the known pixels beside.
+   in-process after a warm-up (the median of ``--repeat`` runs, or of as many as fit in
+   ``--budget`` seconds, at most ``--max-repeat``: more pairs for the fast ones, whose ratio
+   this machine's drift moves most), with the thread counts used; every run paired with an
+   SGBM run just before it, and "x SGBM" the median of the paired ratios (SGBM's row: the
+   median of all its runs); bad-2 on the known pixels beside.
 2. Peak memory: each combination in a fresh process on a 1482 x 1000 pair (the Motorcycle
    upsampled 2x) with ndisp 140; the process's peak resident set (VmHWM, imports included)
    beside the method's memory model (the bytes its budget check asks for).
@@ -188,11 +190,20 @@ def sgm_bytes_per_cell(paths: int, s_bytes: int = 2, c_bytes: int = 2) -> int:
     return (c_bytes + s_bytes) + (paths - 2) * (c_bytes + 2 * s_bytes) + c_bytes + s_bytes
 
 
+def sec_pairs(secs, t_sgbm) -> float:
+    """The SGBM seconds of this combination's pairs so far (its last ``len(secs)`` SGBM runs)."""
+    return float(sum(t_sgbm[len(t_sgbm) - len(secs) :])) if secs else 0.0
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--combos", default="sgm-census,sgm+cbca-census,mgm-census,crossbased-census,patchmatch-native")
     ap.add_argument("--contended", default="sgm-census,mgm-census", help="combinations timed beside a second process")
-    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--repeat", type=int, default=3, help="timed runs per combination, at least")
+    ap.add_argument(
+        "--budget", type=float, default=3.0, help="more runs of a fast combination, as many as fit in this many seconds"
+    )
+    ap.add_argument("--max-repeat", type=int, default=25, help="timed runs per combination, at most")
     ap.add_argument("--out", type=Path, default=OUT)
     ap.add_argument("--peak-child", help=argparse.SUPPRESS)
     ap.add_argument("--cold-child", help=argparse.SUPPRESS)
@@ -221,17 +232,18 @@ def main(argv=None):
     for label in args.combos.split(","):
         method, cost, fixed = parse(label)
         secs, ratios = [], []
-        for _ in range(args.repeat):  # each run beside an SGBM run just before it: a slow phase of
-            _, s_ref = time_sgbm()  # the machine (its speed drifts ~2x) hits both
-            d, s = timed_match(left, right, method=method, cost=cost, ndisp=ndisp, **fixed)
+        while len(secs) < args.repeat or (len(secs) < args.max_repeat and sum(secs) + sec_pairs(secs, t_sgbm)
+                                          < args.budget):  # fmt: skip
+            _, s_ref = time_sgbm()  # each run beside an SGBM run just before it: a slow phase of
+            d, s = timed_match(left, right, method=method, cost=cost, ndisp=ndisp, **fixed)  # the machine hits both
             secs.append(s)
             ratios.append(s / s_ref)
             t_sgbm.append(s_ref)
         sec, ratio = float(np.median(secs)), float(np.median(ratios))
-        rows.append((label, metrics.evaluate(d, gt)["bad2_all"], sec, ratio))
+        rows.append((label, metrics.evaluate(d, gt)["bad2_all"], sec, ratio, len(secs)))
         print(f"{label}: {sec:.3f} s ({ratio:.1f}x SGBM)", flush=True)
     sec_sgbm = float(np.median(t_sgbm))
-    rows.insert(0, ("cv2.StereoSGBM MODE_SGBM", metrics.evaluate(d_sgbm, gt)["bad2_all"], sec_sgbm, 1.0))
+    rows.insert(0, ("cv2.StereoSGBM MODE_SGBM", metrics.evaluate(d_sgbm, gt)["bad2_all"], sec_sgbm, 1.0, len(t_sgbm)))
     from stereomatch.registry import check_options
 
     sgm_paths = check_options("sgm", {}, cost="census")["paths"]
@@ -289,7 +301,8 @@ def main(argv=None):
         f"Measured by `benchmarks/bench_strongest.py` on {os.cpu_count()} cores, {platform.platform()}, Python "
         f"{platform.python_version()}, OpenCV {cv2.__version__}; threads: numba {threads['numba']}, OpenCV "
         f"{threads['opencv']}. Shipped defaults (refinement included); every time in-process after a warm-up, "
-        f"the median of {args.repeat} runs; × SGBM: the median of each run's ratio to an SGBM run just before it "
+        f"the median of at least {args.repeat} runs (as many as fit in {args.budget:g} s, at most {args.max_repeat}: "
+        "the runs column); × SGBM: the median of each run's ratio to an SGBM run just before it "
         "(this machine's speed drifts about 2x; a slow phase then slows both).",
         "",
         f"### scikit-image Motorcycle ({left.shape[1]} x {left.shape[0]}, ndisp {ndisp})",
@@ -301,11 +314,12 @@ def main(argv=None):
         "Seconds per megapixel and per gigadisparity (MiddEval3's time measures: s / (W·H / 10⁶) and "
         "s / (W·H·ndisp / 10⁹)).",
         "",
-        "| combination | bad-2 all (%) | s / pair | s / MP | s / GD | × SGBM |",
-        "|---|---|---|---|---|---|",
+        "| combination | bad-2 all (%) | s / pair | s / MP | s / GD | × SGBM | runs |",
+        "|---|---|---|---|---|---|---|",
     ]
     mp, gd = left.shape[0] * left.shape[1] / 1e6, cells / 1e9
-    lines += [f"| {r[0]} | {r[1]:.2f} | {r[2]:.3f} | {r[2] / mp:.3f} | {r[2] / gd:.2f} | {r[3]:.1f} |" for r in rows]
+    lines += [f"| {r[0]} | {r[1]:.2f} | {r[2]:.3f} | {r[2] / mp:.3f} | {r[2] / gd:.2f} | {r[3]:.2f} | {r[4]} |"
+              for r in rows]  # fmt: skip
     lines += [
         "",
         "### Cold start: the first call in a fresh process",
