@@ -8,7 +8,8 @@
    disp12MaxDiff 1, uniqueness 10, speckle 100 / 2: OpenCV's sample settings), each timed
    in-process after a warm-up (the median of ``--repeat`` runs, or of as many as fit in
    ``--budget`` seconds, at most ``--max-repeat``: more pairs for the fast ones, whose ratio
-   this machine's drift moves most), with the thread counts used; every run paired with an
+   this machine's drift moves most), with the thread counts used; the combinations in rounds
+   (one run each a round, so a slow phase falls on all of them), every run paired with an
    SGBM run just before it, and "x SGBM" the median of the paired ratios (SGBM's row: the
    median of all its runs); bad-2 on the known pixels beside.
 2. Peak memory: each combination in a fresh process on a 1482 x 1000 pair (the Motorcycle
@@ -190,11 +191,6 @@ def sgm_bytes_per_cell(paths: int, s_bytes: int = 2, c_bytes: int = 2) -> int:
     return (c_bytes + s_bytes) + (paths - 2) * (c_bytes + 2 * s_bytes) + c_bytes + s_bytes
 
 
-def sec_pairs(secs, t_sgbm) -> float:
-    """The SGBM seconds of this combination's pairs so far (its last ``len(secs)`` SGBM runs)."""
-    return float(sum(t_sgbm[len(t_sgbm) - len(secs) :])) if secs else 0.0
-
-
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--combos", default="sgm-census,sgm+cbca-census,mgm-census,crossbased-census,patchmatch-native")
@@ -229,18 +225,30 @@ def main(argv=None):
 
     d_sgbm, _ = time_sgbm()  # the warm-up
     t_sgbm = []
-    for label in args.combos.split(","):
-        method, cost, fixed = parse(label)
-        secs, ratios = [], []
-        while len(secs) < args.repeat or (len(secs) < args.max_repeat and sum(secs) + sec_pairs(secs, t_sgbm)
-                                          < args.budget):  # fmt: skip
-            _, s_ref = time_sgbm()  # each run beside an SGBM run just before it: a slow phase of
-            d, s = timed_match(left, right, method=method, cost=cost, ndisp=ndisp, **fixed)  # the machine hits both
-            secs.append(s)
-            ratios.append(s / s_ref)
+    labels = args.combos.split(",")
+    parsed = {label: parse(label) for label in labels}
+    secs, ratios, refs, maps = ({label: [] for label in labels} for _ in range(4))
+
+    def wants(label):
+        n = len(secs[label])
+        return n < args.repeat or (n < args.max_repeat and sum(secs[label]) + sum(refs[label]) < args.budget)
+
+    # In rounds, each combination still short of its runs one run a round, so that a slow phase of
+    # the machine (its speed drifts ~2x) falls on all of them alike; each run beside an SGBM run
+    # just before it, so that it falls on the pair alike.
+    while any(wants(label) for label in labels):
+        for label in filter(wants, labels):
+            method, cost, fixed = parsed[label]
+            _, s_ref = time_sgbm()
+            d, s = timed_match(left, right, method=method, cost=cost, ndisp=ndisp, **fixed)
+            secs[label].append(s)
+            ratios[label].append(s / s_ref)
+            refs[label].append(s_ref)
             t_sgbm.append(s_ref)
-        sec, ratio = float(np.median(secs)), float(np.median(ratios))
-        rows.append((label, metrics.evaluate(d, gt)["bad2_all"], sec, ratio, len(secs)))
+            maps[label] = d
+    for label in labels:
+        sec, ratio = float(np.median(secs[label])), float(np.median(ratios[label]))
+        rows.append((label, metrics.evaluate(maps[label], gt)["bad2_all"], sec, ratio, len(secs[label])))
         print(f"{label}: {sec:.3f} s ({ratio:.1f}x SGBM)", flush=True)
     sec_sgbm = float(np.median(t_sgbm))
     rows.insert(0, ("cv2.StereoSGBM MODE_SGBM", metrics.evaluate(d_sgbm, gt)["bad2_all"], sec_sgbm, 1.0, len(t_sgbm)))
@@ -302,8 +310,8 @@ def main(argv=None):
         f"{platform.python_version()}, OpenCV {cv2.__version__}; threads: numba {threads['numba']}, OpenCV "
         f"{threads['opencv']}. Shipped defaults (refinement included); every time in-process after a warm-up, "
         f"the median of at least {args.repeat} runs (as many as fit in {args.budget:g} s, at most {args.max_repeat}: "
-        "the runs column); × SGBM: the median of each run's ratio to an SGBM run just before it "
-        "(this machine's speed drifts about 2x; a slow phase then slows both).",
+        "the runs column), the combinations in rounds (one run each a round); × SGBM: the median of each run's "
+        "ratio to an SGBM run just before it (this machine's speed drifts about 2x; a slow phase then slows both).",
         "",
         f"### scikit-image Motorcycle ({left.shape[1]} x {left.shape[0]}, ndisp {ndisp})",
         "",
