@@ -285,6 +285,23 @@ def test_vote_rounds_and_clips_votes_as_the_reference_does():
     assert np.isnan(m).sum() > np.isnan(got).sum()  # something was filled
 
 
+def test_a_vote_pass_does_not_depend_on_how_its_columns_are_shared():
+    """Every share of the parallel loop takes every threads-th column: any count gives the map
+    of one share (columns 0, 1, 2, ... in order), widths that do and do not divide included."""
+    from stereomatch.refinement.vote import _vote_pass
+    from stereomatch.support import arms
+
+    rng = np.random.default_rng(3)
+    view = rng.integers(0, 2, (20, 33)).astype(np.float32) * 30
+    m = rng.integers(0, 5, view.shape).astype(np.float32)
+    m[rng.random(m.shape) < 0.5] = np.nan
+    a = arms(view, 20.0, 4)
+    one = _vote_pass(m, a, 6, 2, 0.3, None, 1)
+    assert np.isnan(m).sum() > np.isnan(one).sum()
+    for threads in (2, 3, 7, 33, 40):
+        np.testing.assert_array_equal(_vote_pass(m, a, 6, 2, 0.3, None, threads), one)
+
+
 def test_provenance_survives_every_step():
     """lr_check labels, fill fills: each filled pixel says it was filled and why; a filled pixel
     a later step removes takes the new reason."""

@@ -48,16 +48,23 @@ def _bins(disp, ndisp):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, parallel=True, nogil=True)
-def _vote_pass(disp, a, ndisp, min_votes, ratio, recheck):  # pragma: no cover - compiled
+def _vote_pass(disp, a, ndisp, min_votes, ratio, recheck, threads):  # pragma: no cover - compiled
     """One pass over the invalid pixels where ``recheck`` (H, W) bool, or all of them (None).
 
     Column by column: the region of (y, x) is the rows [y - up, y + down] of the horizontal
     segments around column x, and those segments do not depend on y, so the votes of the rows a
-    pixel shares with the previous one in its column are kept (a window sliding down)."""
+    pixel shares with the previous one in its column are kept (a window sliding down). Each of
+    the ``threads`` contiguous shares of the parallel loop takes every ``threads``-th column
+    (the invalid pixels crowd where the occlusions are, so contiguous blocks of columns left one
+    thread waiting on the other)."""
     h, w = disp.shape
     out = disp.copy()
     bins = _bins(disp, ndisp)
-    for x in numba.prange(w):
+    share = -(-w // threads)
+    for j in numba.prange(share * threads):
+        x = (j % share) * threads + j // share
+        if x >= w:
+            continue
         hist = np.zeros((2, ndisp + 1), np.int32)
         total = 0  # pixels counted, valid or not (the valid ones: total less the last bins)
         lo, hi = 0, -1  # the rows counted in hist: none
@@ -106,7 +113,7 @@ def vote(disp, view, ndisp: int, intensity=20.0, arm=17, min_votes=20, ratio=0.4
     # then, when they did not fill it: only pixels within an arm's reach of a new fill are redone.
     reach = np.ones((2 * arm + 1, 2 * arm + 1), np.uint8)
     for _ in range(iterations):
-        nxt = _vote_pass(out, a, int(ndisp), int(min_votes), float(ratio), recheck)
+        nxt = _vote_pass(out, a, int(ndisp), int(min_votes), float(ratio), recheck, numba.get_num_threads())
         filled = np.isnan(out) & ~np.isnan(nxt)
         if not filled.any():
             break
