@@ -37,7 +37,7 @@ def checked_result(disp, who: str, shape: tuple[int, int], ndisp: int, what: str
     if disp.dtype == bool or not (np.issubdtype(disp.dtype, np.integer) or np.issubdtype(disp.dtype, np.floating)):
         raise ValueError(f"{who} returned a {what} of dtype {disp.dtype}, not real numbers")
     disp = disp.astype(np.float32, copy=False)
-    n_valid, n_bad, v = _census_of_map(disp.reshape(-1) if disp.flags.c_contiguous else disp.ravel(), float(ndisp))
+    n_valid, n_bad, v = _tally(disp.reshape(-1) if disp.flags.c_contiguous else disp.ravel(), float(ndisp))
     if n_bad:
         raise ValueError(f"{who} returned {n_bad} disparities outside [0, ndisp={ndisp}) (e.g. {v:g}) in its {what}")
     if not n_valid:
@@ -46,7 +46,7 @@ def checked_result(disp, who: str, shape: tuple[int, int], ndisp: int, what: str
 
 
 @numba.njit(cache=True, nogil=True)
-def _census_of_map(flat, ndisp):  # pragma: no cover - compiled
+def _tally(flat, ndisp):  # pragma: no cover - compiled
     """A map's float32 values: how many are valid (not NaN), how many of those lie outside
     [0, ndisp) (inf included), and the first of them (NaN where none). The counts in one
     branch-free pass (it vectorises); the first only where there is one."""

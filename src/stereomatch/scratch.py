@@ -26,7 +26,7 @@ from contextlib import contextmanager
 
 import numpy as np
 
-__all__ = ["KEEP_BYTES", "SMALL_BYTES", "Scratch", "session", "clear", "kept_bytes"]
+__all__ = ["KEEP_BYTES", "SMALL_BYTES", "Scratch", "session", "empty", "clear", "kept_bytes"]
 
 #: The most bytes of scratch arrays a thread keeps between sessions.
 KEEP_BYTES = 256 * 2**20
@@ -60,6 +60,12 @@ class Scratch:
             a = np.empty(shape, dtype)
         self.lent[key] = a
         return a
+
+
+def empty(ws: Scratch | None, key: str, shape, dtype) -> np.ndarray:
+    """``ws.empty(key, shape, dtype)``, or a new array where ``ws`` is None (a caller without a
+    session): one spelling for the functions that take an optional :class:`Scratch`."""
+    return np.empty(shape, dtype) if ws is None else ws.empty(key, shape, dtype)
 
 
 def _kept() -> OrderedDict:

@@ -26,6 +26,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from ..scratch import empty as scratch_empty
 from ..spec import Option, OptionError
 from . import semiglobal as sg
 
@@ -311,11 +312,8 @@ def aggregate(C, img, paths: int, q1: int, q2: int, gamma: float, adapt: bool, n
     float32 (the adaptive P2's intensities). S and the path volume L are the arrays "S" and "L"
     of a :class:`~stereomatch.scratch.Scratch` where one is given."""
     s_type, l_type = (np.uint16, np.uint16) if narrow else (np.uint32, np.int32)
-    if scratch is None:
-        S, L = np.zeros(C.shape, s_type), np.empty(C.shape, l_type)
-    else:
-        S, L = scratch.empty("S", C.shape, s_type), scratch.empty("L", C.shape, l_type)
-        S.fill(0)
+    S, L = scratch_empty(scratch, "S", C.shape, s_type), scratch_empty(scratch, "L", C.shape, l_type)
+    S.fill(0)  # every direction adds to it
     for dx, dy in DIRECTIONS[:paths]:
         _path_parallel(C, img, L, S, dx, dy, np.int32(q1), np.int32(q2), np.float32(gamma), adapt)
     return S

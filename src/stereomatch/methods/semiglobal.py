@@ -13,6 +13,7 @@ import numpy as np
 
 from ..directions import DIRECTIONS  # the 16 paths (shared with the fill step)
 from ..disparity import volume_maps, volume_winners
+from ..scratch import empty as scratch_empty
 from ..scratch import session as scratch_session
 from ..spec import Option, OptionError
 
@@ -128,7 +129,7 @@ def quantised_volume(left, right, ndisp, cost, window, levels, fast=True, scratc
     lo, hi = cost.range
     scale = levels / (hi - lo)
     h, w = left.shape
-    C = np.empty((h, w, ndisp), np.uint16) if scratch is None else scratch.empty("C", (h, w, ndisp), np.uint16)
+    C = scratch_empty(scratch, "C", (h, w, ndisp), np.uint16)
     vol = cost.spec.integer_volume
     if fast and vol is not None and cost.aggregation is None and window == 1 and lo == 0 and float(scale).is_integer():
         if cost.spec.scaled_integer_volume is not None:  # the volume written once, already scaled

@@ -40,6 +40,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from ..scratch import empty as scratch_empty
 from ..spec import MethodSpec, OptionError
 from .semiglobal import (
     DIRECTIONS,
@@ -205,7 +206,7 @@ def sgm_volume(left, right, *, cost, ndisp, paths, P1, P2, p2_adapt, p2_gamma, w
             S += aggregate_path_reference(C, img, dx, dy, q1, q2, float(p2_gamma), p2_adapt)
         return S, scale
     dtype = np.uint16 if fits_uint16 else np.uint32
-    S = np.empty(C.shape, dtype) if scratch is None else scratch.empty("S", C.shape, dtype)  # written by the pair
+    S = scratch_empty(scratch, "S", C.shape, dtype)  # written by the horizontal pair
     assert DIRECTIONS[:2] == ((1, 0), (-1, 0))  # every path set starts with the horizontal pair
     _aggregate_row_pair(C, S, img, np.int32(q1), np.int32(q2), gamma, p2_adapt)
     for dx, dy in DIRECTIONS[2:paths]:
