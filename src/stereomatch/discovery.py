@@ -68,10 +68,17 @@ def _skip(group: str, name: str, package: str, why: str) -> None:
                   stacklevel=4)  # fmt: skip
 
 
+@functools.cache
+def _entry_points() -> metadata.EntryPoints:
+    """Every installed entry point, read once: each ``entry_points(group=...)`` call scans every
+    installed distribution's metadata (5-7 ms each in a full environment, five groups)."""
+    return metadata.entry_points()
+
+
 def _load(group: str, kind: type) -> dict:
     # Built-ins first, so that a plugin that reuses a built-in's name is the one skipped,
     # whatever order the entry points come in.
-    eps = sorted(metadata.entry_points(group=group), key=lambda ep: (_package(ep) != BUILTIN_PACKAGE, ep.name))
+    eps = sorted(_entry_points().select(group=group), key=lambda ep: (_package(ep) != BUILTIN_PACKAGE, ep.name))
     specs, owner = {}, {}
     for ep in eps:
         package = _package(ep)
@@ -154,7 +161,7 @@ def _selections() -> dict[str, SelectionSpec]:
 def _reload() -> None:
     """Forget the discovered specs (tests that add a plugin to ``sys.path``)."""
     PACKAGES.clear()
-    for cached in (_methods, _costs, _aggregations, _refinements, _selections, owners):
+    for cached in (_entry_points, _methods, _costs, _aggregations, _refinements, _selections, owners):
         cached.cache_clear()
 
 
