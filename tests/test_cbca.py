@@ -157,3 +157,52 @@ def test_cross_based_right_map_from_one_pass_is_the_mirrored_runs_up_to_the_bord
     assert np.mean(np.abs(right_map[inner] - mirrored[inner]) < 1e-3) > 0.99
     guided = bind_cost("census", {"aggregation": "guided"})
     assert match_pixel_aggregated_both(left, right, **{**kw, "cost": guided})[1] is None
+
+
+def _running_sums_reference(c, al, ar, d, iterations):
+    """The aggregation as differences of float64 running sums from row 0 and column 0
+    (``np.cumsum`` adds in order), the float32 result of each pass fed to the next: what the
+    staged kernels must give bit for bit."""
+    h, w = c.shape
+    xs, ys = np.arange(w), np.arange(h)[:, None]
+    comb = np.minimum(al, ar[:, :, np.maximum(xs - d, 0)]).astype(np.int64)
+    left, right, up, down = comb
+
+    def along_rows(v):
+        run = np.concatenate([np.zeros((h, 1)), np.cumsum(v, axis=1)], axis=1)
+        return run[ys, xs + right + 1] - run[ys, xs - left]
+
+    def down_columns(v):
+        run = np.concatenate([np.zeros((1, w)), np.cumsum(v, axis=0)], axis=0)
+        return run[ys + down + 1, xs] - run[ys - up, xs]
+
+    area_h = down_columns((left + right + 1).astype(np.float64))
+    area_v = along_rows((up + down + 1).astype(np.float64))
+    cur = c.astype(np.float32)
+    for i in range(iterations):
+        v = cur.astype(np.float64)
+        if i % 2 == 0:
+            cur = (down_columns(along_rows(v)) / area_h).astype(np.float32)
+        else:
+            cur = (along_rows(down_columns(v)) / area_v).astype(np.float32)
+    return cur
+
+
+@pytest.mark.parametrize("shape, limit", [((37, 150), 9), ((9, 70), 17), ((120, 40), 40)])
+def test_staged_aggregation_equals_the_running_sums_bit_for_bit(shape, limit):
+    """Fractional costs (the rounding shows), arms to the image's borders (a ring as deep as the
+    image), uint8 arms and the int16 arms as they come, bands of several widths."""
+    rng = np.random.default_rng(limit)
+    left = rng.integers(0, 3, shape).astype(np.float32) * 10
+    right = rng.integers(0, 3, shape).astype(np.float32) * 10
+    al, ar = arms(left, 25.0, limit), arms(right, 25.0, limit)
+    c = rng.uniform(0, 7, shape).astype(np.float32)
+    for d in (0, 5):
+        for iterations in (1, 2, 3, 4):
+            expected = _running_sums_reference(c, al, ar, d, iterations)
+            np.testing.assert_array_equal(aggregate_slice(c, al, ar, d, iterations), expected)
+            from stereomatch.aggregation.cbca import _narrow, _Workspace
+
+            work = _Workspace(al)  # int16 arms kept as they are
+            np.testing.assert_array_equal(aggregate_slice(c, al, ar, d, iterations, work), expected)
+            assert _narrow(al, ar)[0].dtype == np.uint8

@@ -36,107 +36,189 @@ from ..support import MAX_ARM, arm_check, arms, arms_reference, colour_planes  #
 __all__ = ["arms", "arms_reference", "aggregate_slice", "aggregate_reference", "prepare", "arm_check", "SPEC"]
 
 
-@numba.njit(cache=True, parallel=True, nogil=True)
-def _column_sums(values, out):  # pragma: no cover - compiled
-    """out[y, x] = sum of values[:y, x] (float64), bands of 64 columns in parallel, rows in order."""
-    h, w = values.shape
-    nb = (w + 63) // 64
-    for b in numba.prange(nb):
-        x0, x1 = b * 64, min(w, b * 64 + 64)
-        for x in range(x0, x1):
-            out[0, x] = 0.0
-        for y in range(h):
-            for x in range(x0, x1):
-                out[y + 1, x] = out[y, x] + values[y, x]
+#: Columns of a band of :func:`_column_stages` (a band's ring of running sums stays in L1).
+BAND = 64
+
+
+@numba.njit(cache=True, inline="always")
+def _along(run, x, left, right):  # pragma: no cover - compiled
+    """The sum over x - left[x] .. x + right[x] from the running sums ``run`` of one row (run[x]:
+    the sum of the first x values). Unsigned indices: numba then adds no test for a negative
+    one, and the loops around run 1.5-2x faster."""
+    return run[np.uint64(x + right[x] + 1)] - run[np.uint64(x - left[x])]
+
+
+@numba.njit(cache=True, inline="always")
+def _down(ring, t, vals, m):  # pragma: no cover - compiled
+    """Row t + 1 of a band's running sums down the columns: row t's plus ``vals`` (the band's
+    values in row t); rows live at ``t & m`` of ``ring``."""
+    r0, r1 = np.uint64(t) & m, np.uint64(t + 1) & m
+    for j in range(vals.size):
+        ring[r1, j] = ring[r0, j] + vals[j]
+
+
+@numba.njit(cache=True, inline="always")
+def _segment(ring, y, up, down, j, m):  # pragma: no cover - compiled
+    """The sum over rows y - up[j] .. y + down[j] of the band's column j (:func:`_down`)."""
+    return ring[np.uint64(y + down[j] + 1) & m, j] - ring[np.uint64(y - up[j]) & m, j]
 
 
 @numba.njit(cache=True, parallel=True, nogil=True)
-def _combined(al, ar, d, comb, area_h, area_v, prefix):  # pragma: no cover - compiled
+def _combined(al, ar, d, comb, area_h, area_v, lag, ring):  # pragma: no cover - compiled
     """The combined arms of slice d, comb[k, y, x] = min(al[k, y, x], ar[k, y, max(x - d, 0)]),
     and the regions' sizes: ``area_h`` horizontal segments first (summed over the vertical
     segment), ``area_v`` vertical first. They depend on d alone, so every pass of the slice
-    reads them instead of both views' arms. ``prefix``: (H + 1, W) float64 scratch."""
+    reads them instead of both views' arms. Rows in parallel, then bands of :data:`BAND`
+    columns whose running sums live in a ring of ``ring`` rows (``lag``: the longest vertical
+    arm; see :func:`_column_stages`); integer sums, so the order does not matter."""
     _, h, w = al.shape
+    e = min(d, w)
     for y in numba.prange(h):
+        for k in range(4):  # whole-row minima (they vectorise)
+            np.minimum(al[k, y, :e], ar[k, y, 0], comb[k, y, :e])  # the right view's column 0 where x < d
+            np.minimum(al[k, y, e:], ar[k, y, : w - e], comb[k, y, e:])
+        # area_v: the vertical lengths summed over the horizontal segment; the horizontal lengths
+        # wait in area_h for the column sums below
+        run = np.zeros(w + 1, np.int32)
         for x in range(w):
-            xr = max(x - d, 0)
-            for k in range(4):
-                comb[k, y, x] = min(al[k, y, x], ar[k, y, xr])
-    for y in numba.prange(h):  # area_v: sum of vertical lengths over the horizontal segment
-        row = np.zeros(w + 1, np.int32)
+            run[x + 1] = run[x] + comb[2, y, x] + comb[3, y, x] + 1
         for x in range(w):
-            row[x + 1] = row[x] + comb[2, y, x] + comb[3, y, x] + 1
-        for x in range(w):
-            area_v[y, x] = row[x + comb[1, y, x] + 1] - row[x - comb[0, y, x]]
-    # area_h: the horizontal lengths (held in area_h first) summed over the vertical segment
-    for y in numba.prange(h):
-        for x in range(w):
+            area_v[y, x] = _along(run, x, comb[0, y], comb[1, y])
             area_h[y, x] = comb[0, y, x] + comb[1, y, x] + 1
-    _column_sums(area_h, prefix)  # integer sums, exact in float64
-    for y in numba.prange(h):
-        for x in range(w):
-            area_h[y, x] = np.int32(prefix[y + comb[3, y, x] + 1, x] - prefix[y - comb[2, y, x], x])
+    m = np.uint64(ring - 1)
+    for b in numba.prange((w + BAND - 1) // BAND):  # area_h: the lengths summed over the vertical segment
+        x0, x1 = b * BAND, min(w, b * BAND + BAND)
+        sums = np.zeros((ring, BAND), np.int32)
+        for t in range(h + lag):
+            if t < h:
+                _down(sums, t, area_h[t, x0:x1], m)
+            yo = t - lag  # in place: row yo's own lengths were summed lag rows ago
+            if 0 <= yo < h:
+                up, down, out = comb[2, yo, x0:x1], comb[3, yo, x0:x1], area_h[yo, x0:x1]
+                for j in range(x1 - x0):
+                    out[j] = _segment(sums, yo, up, down, j, m)
 
 
 @numba.njit(cache=True, parallel=True, nogil=True)
-def _aggregate(c, comb, area_h, area_v, vertical_first, segment_sums, sum_prefix, out):  # pragma: no cover - compiled
-    """One pass over slice ``c`` with the slice's :func:`_combined` arms and region sizes."""
-    h, w = c.shape
-    # pass 1: each pixel q's own segment (horizontal, or vertical with vertical_first)
-    if not vertical_first:
-        for y in numba.prange(h):
-            row = np.zeros(w + 1, np.float64)
-            for x in range(w):
-                row[x + 1] = row[x] + c[y, x]
-            for x in range(w):
-                segment_sums[y, x] = row[x + comb[1, y, x] + 1] - row[x - comb[0, y, x]]
-    else:
-        _column_sums(c, sum_prefix)
-        for y in numba.prange(h):
-            for x in range(w):
-                segment_sums[y, x] = sum_prefix[y + comb[3, y, x] + 1, x] - sum_prefix[y - comb[2, y, x], x]
-    # pass 2: the sums of pass 1 over p's segment in the other direction, then the mean
-    if not vertical_first:
-        _column_sums(segment_sums, sum_prefix)
-        for y in numba.prange(h):
-            for x in range(w):
-                out[y, x] = (sum_prefix[y + comb[3, y, x] + 1, x] - sum_prefix[y - comb[2, y, x], x]) / np.float64(
-                    area_h[y, x]
-                )
-    else:
-        for y in numba.prange(h):
-            row_sums = np.zeros(w + 1, np.float64)
-            for x in range(w):
-                row_sums[x + 1] = row_sums[x] + segment_sums[y, x]
-            for x in range(w):
-                out[y, x] = (row_sums[x + comb[1, y, x] + 1] - row_sums[x - comb[0, y, x]]) / np.float64(area_v[y, x])
+def _row_stages(src, seg, comb, area_v, finish, start, out, chunks):  # pragma: no cover - compiled
+    """The horizontal stages between two vertical ones, row by row (rows in parallel, ``chunks``
+    blocks of rows): with ``finish``, the horizontal sums of ``seg`` (a vertical-first pass's
+    vertical segment sums) over p's horizontal segment, divided by the region's size ``area_v``,
+    into ``out`` (float32: the pass's result); then with ``start``, the next pass's horizontal
+    segment sums of that row of ``out`` (of ``src`` without ``finish``) into ``seg``, in place:
+    a row is read whole into its running sums before it is written. Each sum is the difference of
+    float64 running sums from column 0, as :func:`aggregate_reference`'s definition reads."""
+    h, w = out.shape
+    rows_per = -(-h // chunks)
+    for k in numba.prange(chunks):
+        run = np.zeros(w + 1, np.float64)
+        for y in range(k * rows_per, min(h, (k + 1) * rows_per)):
+            left, right = comb[0, y], comb[1, y]
+            if finish:
+                for x in range(w):
+                    run[x + 1] = run[x] + seg[y, x]
+                for x in range(w):
+                    out[y, x] = _along(run, x, left, right) / np.float64(area_v[y, x])
+            if start:
+                first = out if finish else src
+                for x in range(w):
+                    run[x + 1] = run[x] + first[y, x]
+                for x in range(w):
+                    seg[y, x] = _along(run, x, left, right)
+
+
+@numba.njit(cache=True, parallel=True, nogil=True)
+def _column_stages(src, seg, comb, area_h, finish, start, out, lag, ring):  # pragma: no cover - compiled
+    """The vertical stages between two horizontal ones, in bands of :data:`BAND` columns (bands in
+    parallel, each band's rows in order): with ``finish``, the vertical sums of ``seg`` (a
+    horizontal-first pass's horizontal segment sums) over p's vertical segment, divided by
+    ``area_h``, into ``out`` (float32); then with ``start``, the next pass's vertical segment
+    sums of ``out`` (of ``src`` without ``finish``) into ``seg``, in place. The running sums down
+    each column live in a ring of ``ring`` rows (a power of two, at least 2 ``lag`` + 2): a row's
+    sum over its segment is taken ``lag`` rows (the longest vertical arm) after its own running
+    sum, once every row it reads is summed, so a band's sums stay in cache instead of an (H + 1,
+    W) array going through memory. The same float64 running sums from row 0 as
+    :func:`aggregate_reference`'s definition reads: bit for bit what whole columns give."""
+    h, w = out.shape
+    m = np.uint64(ring - 1)
+    for b in numba.prange((w + BAND - 1) // BAND):
+        x0, x1 = b * BAND, min(w, b * BAND + BAND)
+        p1 = np.zeros((ring, BAND), np.float64)  # the finishing pass's running sums
+        p2 = np.zeros((ring, BAND), np.float64)  # the starting pass's
+        for t in range(h + 2 * lag):
+            ys = t  # the row the starting stage adds now: one just finished, or src's row t
+            if finish:
+                if t < h:
+                    _down(p1, t, seg[t, x0:x1], m)
+                ys = t - lag  # every row this row's segment reads is summed
+                if 0 <= ys < h:
+                    up, down, area, res = comb[2, ys, x0:x1], comb[3, ys, x0:x1], area_h[ys, x0:x1], out[ys, x0:x1]
+                    for j in range(x1 - x0):
+                        res[j] = _segment(p1, ys, up, down, j, m) / np.float64(area[j])
+            if start:
+                if 0 <= ys < h:
+                    _down(p2, ys, (out if finish else src)[ys, x0:x1], m)
+                yz = ys - lag
+                if 0 <= yz < h:
+                    up, down, res = comb[2, yz, x0:x1], comb[3, yz, x0:x1], seg[yz, x0:x1]
+                    for j in range(x1 - x0):
+                        res[j] = _segment(p2, yz, up, down, j, m)
 
 
 class _Workspace:
-    """The buffers of one image size, allocated once and reused for every slice (fresh ones
-    per slice cost more in page faults than the sums themselves)."""
+    """The buffers of one image size and arm type, allocated once and reused for every slice
+    (fresh ones per slice cost more in page faults than the sums themselves). The combined arms
+    keep the views' arm type (uint8 where every arm fits, :func:`_narrow`) and the region sizes
+    uint16 where the largest, (2 a + 1)^2 for the longest arm a, fits: fewer bytes through the
+    cache for every stage that reads them."""
 
-    def __init__(self, h: int, w: int):
+    def __init__(self, arms_left: np.ndarray):
+        _, h, w = arms_left.shape
+        longest = int(arms_left.max(initial=0))
         self.segment_sums = np.empty((h, w), np.float64)
-        self.sum_prefix = np.empty((h + 1, w), np.float64)
-        self.comb = np.empty((4, h, w), np.int16)
-        self.area_h = np.empty((h, w), np.int32)
-        self.area_v = np.empty((h, w), np.int32)
-        self.out = (np.empty((h, w), np.float32), np.empty((h, w), np.float32))
+        self.comb = np.empty((4, h, w), arms_left.dtype)
+        sizes = np.uint16 if (2 * longest + 1) ** 2 <= np.iinfo(np.uint16).max else np.int32
+        self.area_h = np.empty((h, w), sizes)
+        self.area_v = np.empty((h, w), sizes)
+        self.out = np.empty((h, w), np.float32)
+
+
+def _narrow(arms_left: np.ndarray, arms_right: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Both views' arms as uint8 where every one is at most 255 px (the same lengths), else as
+    they are."""
+    if max(int(arms_left.max(initial=0)), int(arms_right.max(initial=0))) <= np.iinfo(np.uint8).max:
+        return arms_left.astype(np.uint8), arms_right.astype(np.uint8)
+    return arms_left, arms_right
 
 
 def aggregate_slice(c, arms_left, arms_right, d: int, iterations: int = 1, work: _Workspace | None = None):
     """One slice C_d (H, W) aggregated over the combined crosses: (H, W) float32, the cost's
-    units. ``arms_left``/``arms_right``: :func:`arms` of the two views. With ``work`` the
-    result lives in its buffers (overwritten by the next call)."""
-    work = work or _Workspace(*c.shape)
-    cur = np.ascontiguousarray(c, np.float32)
-    _combined(arms_left, arms_right, int(d), work.comb, work.area_h, work.area_v, work.sum_prefix)
+    units. ``arms_left``/``arms_right``: :func:`arms` of the two views. With ``work`` (the
+    workspace of these arms) the result lives in its buffers (overwritten by the next call).
+
+    A pass is two stages, its own segments' sums then the sums of those over p's other segment;
+    pass i + 1 starts in the orientation pass i finishes in, so each finishing stage and the
+    next pass's first one run as one kernel (:func:`_row_stages`, :func:`_column_stages`) on
+    the rows or bands while they are in cache."""
+    if work is None:
+        arms_left, arms_right = _narrow(arms_left, arms_right)
+        work = _Workspace(arms_left)
+    src = np.ascontiguousarray(c, np.float32)
+    h = src.shape[0]
+    # the longest vertical arm of the combined crosses (each at most the left view's)
+    lag = min(h, int(arms_left[2:].max(initial=0)))
+    ring = 1 << max(1, (2 * lag + 1).bit_length())
+    _combined(arms_left, arms_right, int(d), work.comb, work.area_h, work.area_v, lag, ring)
+    chunks = 4 * numba.get_num_threads()
+    seg, out = work.segment_sums, work.out
+    _row_stages(src, seg, work.comb, work.area_v, False, True, out, chunks)  # pass 0 starts along the rows
     for i in range(iterations):
-        out = work.out[i % 2]
-        _aggregate(cur, work.comb, work.area_h, work.area_v, i % 2 == 1, work.segment_sums, work.sum_prefix, out)
-        cur = out
-    return cur
+        more = i + 1 < iterations
+        if i % 2 == 0:  # pass i finishes down the columns, where pass i + 1 starts
+            _column_stages(src, seg, work.comb, work.area_h, True, more, out, lag, ring)
+        else:
+            _row_stages(src, seg, work.comb, work.area_v, True, more, out, chunks)
+    return out
 
 
 def aggregate_reference(c, arms_left, arms_right, d: int, iterations: int = 1) -> np.ndarray:
@@ -170,8 +252,8 @@ def prepare(left, right, intensity=20.0, arm=17, iterations=2, colour=False, vie
     their colour ``views`` with ``colour``) once, then ``aggregate(d, C_d)`` per slice."""
     if colour:
         left, right = colour_planes(views, np.shape(left)[-2:], "cbca.colour")
-    al, ar = arms(left, intensity, arm), arms(right, intensity, arm)
-    work = _Workspace(*al.shape[1:])
+    al, ar = _narrow(arms(left, intensity, arm), arms(right, intensity, arm))
+    work = _Workspace(al)
 
     def aggregate(d, c):
         return aggregate_slice(c, al, ar, d, iterations, work)
@@ -200,8 +282,9 @@ SPEC = AggregationSpec(
     },  # fmt: skip
     colour=True,
     symmetric=True,  # the combined cross of (x, d) is min(arms of left x, arms of right x - d)
-    # both views' (4, H, W) int16 arms; a slice's combined arms, region sizes, sums and outputs
-    memory=lambda h, w: 16 * h * w + 48 * h * w,
+    # both views' (4, H, W) arms (int16; uint8 copies where they fit); a slice's combined arms,
+    # region sizes (int16 arms: 8 + 8 B/px), its float64 sums and float32 result
+    memory=lambda h, w: 16 * h * w + 28 * h * w,
     check=arm_check("arm"),
     seconds_per_gd=250.0,  # measured ~300 s/GD on a loaded 2-core machine (400 x 300 x 64)
     # the 0.3 spellings, deprecated
