@@ -74,9 +74,13 @@ def _combined(al, ar, d, comb, area_h, area_v, lag, ring):  # pragma: no cover -
     _, h, w = al.shape
     e = min(d, w)
     for y in numba.prange(h):
-        for k in range(4):  # whole-row minima (they vectorise)
-            np.minimum(al[k, y, :e], ar[k, y, 0], comb[k, y, :e])  # the right view's column 0 where x < d
-            np.minimum(al[k, y, e:], ar[k, y, : w - e], comb[k, y, e:])
+        for k in range(4):  # loops over row views (they vectorise; np.minimum here ran 5x slower)
+            a, r, out = al[k, y], ar[k, y], comb[k, y]
+            for x in range(e):  # the right view's column 0 where x < d, as the cost slices
+                out[x] = min(a[x], r[0])
+            a, out = a[e:], out[e:]
+            for x in range(w - e):
+                out[x] = min(a[x], r[x])
         # area_v: the vertical lengths summed over the horizontal segment; the horizontal lengths
         # wait in area_h for the column sums below
         run = np.zeros(w + 1, np.int32)
@@ -99,32 +103,56 @@ def _combined(al, ar, d, comb, area_h, area_v, lag, ring):  # pragma: no cover -
                     out[j] = _segment(sums, yo, up, down, j, m)
 
 
+@numba.njit(cache=True, inline="always")
+def _runs(run_a, run_b, a, b):  # pragma: no cover - compiled
+    """The running sums of two rows at once (run[x]: the sum of the first x values): two
+    independent chains of additions, so each waits half as long on the one before (1.7x)."""
+    for x in range(a.size):
+        run_a[x + 1] = run_a[x] + a[x]
+        run_b[x + 1] = run_b[x] + b[x]
+
+
+@numba.njit(cache=True, inline="always")
+def _row_segments(run, left, right, res):  # pragma: no cover - compiled
+    """res[x]: the sum over x's horizontal segment, from the row's running sums ``run``."""
+    for x in range(res.size):
+        res[x] = _along(run, x, left, right)
+
+
+@numba.njit(cache=True, inline="always")
+def _row_means(run, left, right, size, res):  # pragma: no cover - compiled
+    """res[x]: the mean over x's region, its segment's sum of segment sums over its size."""
+    for x in range(res.size):
+        res[x] = _along(run, x, left, right) / np.float64(size[x])
+
+
 @numba.njit(cache=True, parallel=True, nogil=True)
 def _row_stages(src, seg, comb, area_v, finish, start, out, chunks):  # pragma: no cover - compiled
-    """The horizontal stages between two vertical ones, row by row (rows in parallel, ``chunks``
-    blocks of rows): with ``finish``, the horizontal sums of ``seg`` (a vertical-first pass's
-    vertical segment sums) over p's horizontal segment, divided by the region's size ``area_v``,
-    into ``out`` (float32: the pass's result); then with ``start``, the next pass's horizontal
-    segment sums of that row of ``out`` (of ``src`` without ``finish``) into ``seg``, in place:
-    a row is read whole into its running sums before it is written. Each sum is the difference of
-    float64 running sums from column 0, as :func:`aggregate_reference`'s definition reads."""
+    """The horizontal stages between two vertical ones, two rows at a time (pairs of rows in
+    parallel, ``chunks`` blocks of them): with ``finish``, the horizontal sums of ``seg`` (a
+    vertical-first pass's vertical segment sums) over p's horizontal segment, divided by the
+    region's size ``area_v``, into ``out`` (float32: the pass's result); then with ``start``, the
+    next pass's horizontal segment sums of those rows of ``out`` (of ``src`` without ``finish``)
+    into ``seg``, in place: a row is read whole into its running sums before it is written. Each
+    sum is the difference of float64 running sums from column 0, as
+    :func:`aggregate_reference`'s definition reads."""
     h, w = out.shape
-    rows_per = -(-h // chunks)
+    pairs = (h + 1) // 2
+    per = -(-pairs // chunks)
     for k in numba.prange(chunks):
-        run = np.zeros(w + 1, np.float64)
-        for y in range(k * rows_per, min(h, (k + 1) * rows_per)):
-            left, right = comb[0, y], comb[1, y]
+        run_a, run_b = np.zeros(w + 1, np.float64), np.zeros(w + 1, np.float64)
+        for p in range(k * per, min(pairs, (k + 1) * per)):
+            ya = 2 * p
+            yb = min(h - 1, ya + 1)  # the last row of an odd height twice (the same values)
             if finish:
-                for x in range(w):
-                    run[x + 1] = run[x] + seg[y, x]
-                for x in range(w):
-                    out[y, x] = _along(run, x, left, right) / np.float64(area_v[y, x])
+                _runs(run_a, run_b, seg[ya], seg[yb])
+                _row_means(run_a, comb[0, ya], comb[1, ya], area_v[ya], out[ya])
+                _row_means(run_b, comb[0, yb], comb[1, yb], area_v[yb], out[yb])
             if start:
                 first = out if finish else src
-                for x in range(w):
-                    run[x + 1] = run[x] + first[y, x]
-                for x in range(w):
-                    seg[y, x] = _along(run, x, left, right)
+                _runs(run_a, run_b, first[ya], first[yb])
+                _row_segments(run_a, comb[0, ya], comb[1, ya], seg[ya])
+                _row_segments(run_b, comb[0, yb], comb[1, yb], seg[yb])
 
 
 @numba.njit(cache=True, parallel=True, nogil=True)
