@@ -203,6 +203,10 @@ class _Workspace:
     def __init__(self, arms_left: np.ndarray):
         _, h, w = arms_left.shape
         longest = int(arms_left.max(initial=0))
+        # the longest vertical arm of the combined crosses (each at most the left view's): the
+        # column stages' lag, and their rings' rows (a power of two above 2 lag + 1)
+        self.lag = min(h, int(arms_left[2:].max(initial=0)))
+        self.ring = 1 << max(1, (2 * self.lag + 1).bit_length())
         self.segment_sums = np.empty((h, w), np.float64)
         self.comb = np.empty((4, h, w), arms_left.dtype)
         sizes = np.uint16 if (2 * longest + 1) ** 2 <= np.iinfo(np.uint16).max else np.int32
@@ -232,10 +236,7 @@ def aggregate_slice(c, arms_left, arms_right, d: int, iterations: int = 1, work:
         arms_left, arms_right = _narrow(arms_left, arms_right)
         work = _Workspace(arms_left)
     src = np.ascontiguousarray(c, np.float32)
-    h = src.shape[0]
-    # the longest vertical arm of the combined crosses (each at most the left view's)
-    lag = min(h, int(arms_left[2:].max(initial=0)))
-    ring = 1 << max(1, (2 * lag + 1).bit_length())
+    lag, ring = work.lag, work.ring
     _combined(arms_left, arms_right, int(d), work.comb, work.area_h, work.area_v, lag, ring)
     chunks = 4 * numba.get_num_threads()
     seg, out = work.segment_sums, work.out

@@ -115,11 +115,13 @@ def slices(left, right, ndisp, windows, weights, window=(5, 5)):
     """Window means of Hamming distances of census codes (see :func:`stereomatch.costs.cost_slices`)."""
     lg, rg, windows, weights = prepare_gray(left, right, windows, weights, "census")
     cl, cr = codes(lg, rg, window)
-    pixel = np.empty(lg.shape, np.float32)
     acc = np.empty(lg.shape, np.float32)
+    # one pixel window: the distances are the slice (no copy of it per disparity)
+    pixel = acc if windows == [1] else np.empty(lg.shape, np.float32)
     for d in range(ndisp):
         hamming_slice(cl, cr, d, pixel)
-        combine(acc, pixel, windows, weights)
+        if pixel is not acc:
+            combine(acc, pixel, windows, weights)
         yield d, acc
 
 
