@@ -29,6 +29,7 @@ import numpy as np
 from ..scratch import empty as scratch_empty
 from ..spec import Option, OptionError
 from . import semiglobal as sg
+from .semiglobal import lane32
 
 #: The 8 directions (dx, dy) of MGM; the first 4 are the 4-direction set.
 DIRECTIONS = sg.DIRECTIONS[:8]
@@ -71,18 +72,9 @@ def scan(dx: int, dy: int, h: int, w: int):
 
 
 @numba.njit(cache=True, inline="always")
-def _i32(v):  # pragma: no cover - compiled
-    """``v`` as int32. numba widens integer arithmetic to int64; truncating each result lets
-    LLVM keep the disparity loop in 32-bit lanes (8 a vector, and a native min, where AVX2 has
-    none for 64 bits: 1.2-1.6x a direction on this machine). Every value fits: below C's levels
-    plus P2, or plus 2 P2 before the halving."""
-    return np.int32(v)
-
-
-@numba.njit(cache=True, inline="always")
 def _term(l, d, p1, j, m):  # pragma: no cover - compiled
     """min(L(d), min(L(d - 1), L(d + 1)) + P1, j) - m for an inner disparity d, in int32."""
-    return _i32(_i32(min(_i32(l[d]), _i32(min(_i32(l[d - 1]), _i32(l[d + 1])) + p1), j)) - m)
+    return lane32(lane32(min(lane32(l[d]), lane32(min(lane32(l[d - 1]), lane32(l[d + 1])) + p1), j)) - m)
 
 
 @numba.njit(cache=True, inline="always")
@@ -91,7 +83,7 @@ def _step2(cost, la, ma, qa, lb, mb, qb, out, acc, p1, ndisp):  # pragma: no cov
     t(d) = min(L(d), L(d ± 1) + P1, min L + P2') - min L (P2' that predecessor's adapted P2),
     added to ``acc``; returns min(out). The two ends apart, so that the loop over the inner
     disparities has no branch (it vectorises)."""
-    ja, jb = _i32(ma + qa), _i32(mb + qb)
+    ja, jb = lane32(ma + qa), lane32(mb + qb)
     if ndisp == 1:
         v = np.int32(cost[0]) + ((min(la[0], ja) - ma + min(lb[0], jb) - mb) >> 1)
         out[0] = v
@@ -99,19 +91,19 @@ def _step2(cost, la, ma, qa, lb, mb, qb, out, acc, p1, ndisp):  # pragma: no cov
         return v
     ta = min(la[0], la[1] + p1, ja) - ma
     tb = min(lb[0], lb[1] + p1, jb) - mb
-    v = _i32(np.int32(cost[0]) + ((ta + tb) >> 1))
+    v = lane32(np.int32(cost[0]) + ((ta + tb) >> 1))
     out[0] = v
     acc[0] += v
     best = v
     for d in range(1, ndisp - 1):
-        v = _i32(_i32(cost[d]) + _i32(_i32(_term(la, d, p1, ja, ma) + _term(lb, d, p1, jb, mb)) >> 1))
+        v = lane32(lane32(cost[d]) + lane32(lane32(_term(la, d, p1, ja, ma) + _term(lb, d, p1, jb, mb)) >> 1))
         out[d] = v
         acc[d] += v
         best = min(best, v)
     e = ndisp - 1
     ta = min(la[e], la[e - 1] + p1, ja) - ma
     tb = min(lb[e], lb[e - 1] + p1, jb) - mb
-    v = _i32(np.int32(cost[e]) + ((ta + tb) >> 1))
+    v = lane32(np.int32(cost[e]) + ((ta + tb) >> 1))
     out[e] = v
     acc[e] += v
     return min(best, v)

@@ -19,7 +19,7 @@ from ..spec import Option, OptionError
 
 __all__ = ["DIRECTIONS", "REFINE", "REFINE_GRIDS", "OPTIONS", "PENALTIES", "GRID_CENTRES", "PENALTY_GRIDS",
            "FINE_LEVELS", "penalties", "quantisation", "quantised_volume", "penalty2", "winners",
-           "winners_and_right_map", "run_budgeted", "check_penalties", "path_step", "path_start",
+           "winners_and_right_map", "run_budgeted", "check_penalties", "path_step", "path_start", "lane32",
            "sums_fit_uint16", "memory_model", "MEMORY_OPTIONS"]  # fmt: skip
 
 
@@ -66,26 +66,35 @@ def penalty2(p1, p2, gamma, adapt, i_here, i_prev):  # pragma: no cover - compil
 
 
 @numba.njit(cache=True, inline="always")
+def lane32(v):  # pragma: no cover - compiled
+    """``v`` as int32. numba widens integer arithmetic to int64; truncating each result of a
+    path step lets LLVM keep the disparity loop in 32-bit lanes (8 a vector, and a native min,
+    where AVX2 has none for 64 bits: a compare and a blend). Every value of a path step fits:
+    below C's levels plus P2 (plus 2 P2 before MGM's halving)."""
+    return np.int32(v)
+
+
+@numba.njit(cache=True, inline="always")
 def path_step(cost, prev, prev_min, out, acc, p1, p2, ndisp, first=False):  # pragma: no cover - compiled
     """One path step for one pixel from one predecessor's ``prev`` = L(p - r, :) and its minimum
     (SGM's, and MGM's where one predecessor is inside the image): out[d] = C + min(L(d),
     L(d ± 1) + P1, min L + P2) - min L, added to the pixel's sums ``acc`` (S[y, x]) in the same
     loop (written, not added, on the ``first`` path: S need not be read while it holds zeros);
     returns min(out)."""
-    jump = prev_min + p2
+    jump = lane32(prev_min + p2)
     if ndisp == 1:
         v = np.int32(cost[0]) + min(np.int32(prev[0]), jump) - prev_min
         out[0] = v
         acc[0] = v if first else acc[0] + v
         return v
     # the two ends apart, so that the loop over the inner disparities has no branch (it vectorises)
-    v = np.int32(cost[0]) + min(np.int32(prev[0]), np.int32(prev[1]) + p1, jump) - prev_min
+    v = lane32(np.int32(cost[0]) + min(np.int32(prev[0]), np.int32(prev[1]) + p1, jump) - prev_min)
     out[0] = v
     acc[0] = v if first else acc[0] + v
     best = v
     for d in range(1, ndisp - 1):
-        v = np.int32(cost[d]) + min(np.int32(prev[d]), min(np.int32(prev[d - 1]), np.int32(prev[d + 1])) + p1,
-                                    jump) - prev_min  # fmt: skip
+        low = lane32(min(lane32(prev[d - 1]), lane32(prev[d + 1])) + p1)
+        v = lane32(lane32(cost[d]) + lane32(lane32(min(lane32(prev[d]), low, jump)) - prev_min))
         out[d] = v
         acc[d] = v if first else acc[d] + v
         best = min(best, v)
