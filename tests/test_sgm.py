@@ -123,16 +123,21 @@ def test_volume_selection_on_ties_takes_the_first_minimum_for_both_views(rng, dt
             assert right_map[y, x] == min(ds, key=lambda d: (S[y, x + d, d], d)), (y, x)
 
 
-@pytest.mark.parametrize("dtype, top", [(np.uint16, 2), (np.uint16, 65535), (np.uint32, 4294967295)])
+@pytest.mark.parametrize("dtype, top", [(np.uint8, 255), (np.uint16, 2), (np.uint16, 65535), (np.uint32, 4294967295)])
 def test_keyed_volume_selection_equals_the_compare_and_branch_scan(rng, dtype, top):
-    """The branch-free selection of integer volumes (keys S << 32 | d) gives the scan's five maps
-    exactly, at the dtype's extremes too."""
-    from stereomatch.disparity import _winners_keyed, _winners_scan
+    """The branch-free selection of integer volumes (keys S << 16 | d in 32 bits for 16-bit
+    sums, S << 32 | d in 64 bits else) gives the scan's five maps exactly, at the dtype's
+    extremes too; 16-bit sums give the same maps with either key."""
+    from stereomatch.disparity import _key32, _winners_keyed, _winners_scan, volume_winners
 
     S = rng.integers(0, top, (6, 61, 19), endpoint=True, dtype=np.uint64).astype(dtype)
     S[0] = top  # a row of maxima: every candidate ties
     for want_right in (False, True):
-        for a, b in zip(_winners_keyed(S, want_right), _winners_scan(S, want_right)):
+        expected = _winners_scan(S, want_right)
+        for a, b in zip(volume_winners(S, want_right), expected):
+            np.testing.assert_array_equal(a, b)
+        wide = _winners_keyed(S, want_right, _key32, np.uint64(2**64 - 1), np.uint64(2**32 - 1))
+        for a, b in zip(wide, expected):
             np.testing.assert_array_equal(a, b)
 
 
