@@ -29,7 +29,7 @@ import numpy as np
 from ..scratch import empty as scratch_empty
 from ..spec import Option, OptionError
 from . import semiglobal as sg
-from .semiglobal import lane32
+from .semiglobal import lane
 
 #: The 8 directions (dx, dy) of MGM; the first 4 are the 4-direction set.
 DIRECTIONS = sg.DIRECTIONS[:8]
@@ -72,9 +72,11 @@ def scan(dx: int, dy: int, h: int, w: int):
 
 
 @numba.njit(cache=True, inline="always")
-def _term(l, d, p1, j, m):  # pragma: no cover - compiled
-    """min(L(d), min(L(d - 1), L(d + 1)) + P1, j) - m for an inner disparity d, in int32."""
-    return lane32(lane32(min(lane32(l[d]), lane32(min(lane32(l[d - 1]), lane32(l[d + 1])) + p1), j)) - m)
+def _term(l, d, p1, j, m, like):  # pragma: no cover - compiled
+    """min(L(d), min(L(d - 1), L(d + 1)) + P1, j) - m for an inner disparity d, in ``like``'s
+    :func:`~.semiglobal.lane`."""
+    low = lane(lane(min(lane(l[d - 1], like), lane(l[d + 1], like)), like) + p1, like)
+    return lane(lane(min(lane(l[d], like), low, j), like) - m, like)
 
 
 @numba.njit(cache=True, inline="always")
@@ -82,28 +84,30 @@ def _step2(cost, la, ma, qa, lb, mb, qb, out, acc, p1, ndisp):  # pragma: no cov
     """One step from both predecessors: out[d] = C + (t_a(d) + t_b(d)) // 2 with each term
     t(d) = min(L(d), L(d ± 1) + P1, min L + P2') - min L (P2' that predecessor's adapted P2),
     added to ``acc``; returns min(out). The two ends apart, so that the loop over the inner
-    disparities has no branch (it vectorises)."""
-    ja, jb = lane32(ma + qa), lane32(mb + qb)
+    disparities has no branch (it vectorises); arithmetic in ``out``'s lane (uint16 where the
+    sums fit 16 bits, else int32)."""
+    ja, jb = lane(ma + qa, out), lane(mb + qb, out)
     if ndisp == 1:
-        v = np.int32(cost[0]) + ((min(la[0], ja) - ma + min(lb[0], jb) - mb) >> 1)
+        v = lane(np.int32(cost[0]) + ((min(la[0], ja) - ma + min(lb[0], jb) - mb) >> 1), out)
         out[0] = v
         acc[0] += v
         return v
     ta = min(la[0], la[1] + p1, ja) - ma
     tb = min(lb[0], lb[1] + p1, jb) - mb
-    v = lane32(np.int32(cost[0]) + ((ta + tb) >> 1))
+    v = lane(np.int32(cost[0]) + ((ta + tb) >> 1), out)
     out[0] = v
     acc[0] += v
     best = v
     for d in range(1, ndisp - 1):
-        v = lane32(lane32(cost[d]) + lane32(lane32(_term(la, d, p1, ja, ma) + _term(lb, d, p1, jb, mb)) >> 1))
+        t = lane(_term(la, d, p1, ja, ma, out) + _term(lb, d, p1, jb, mb, out), out)
+        v = lane(lane(cost[d], out) + lane(t >> 1, out), out)
         out[d] = v
         acc[d] += v
         best = min(best, v)
     e = ndisp - 1
     ta = min(la[e], la[e - 1] + p1, ja) - ma
     tb = min(lb[e], lb[e - 1] + p1, jb) - mb
-    v = lane32(np.int32(cost[e]) + ((ta + tb) >> 1))
+    v = lane(np.int32(cost[e]) + ((ta + tb) >> 1), out)
     out[e] = v
     acc[e] += v
     return min(best, v)

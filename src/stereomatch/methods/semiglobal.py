@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import numba
 import numpy as np
+from numba import types
+from numba.extending import overload
 
 from ..directions import DIRECTIONS  # the 16 paths (shared with the fill step)
 from ..disparity import volume_maps, volume_winners
@@ -19,7 +21,7 @@ from ..spec import Option, OptionError
 
 __all__ = ["DIRECTIONS", "REFINE", "REFINE_GRIDS", "OPTIONS", "PENALTIES", "GRID_CENTRES", "PENALTY_GRIDS",
            "FINE_LEVELS", "penalties", "quantisation", "quantised_volume", "penalty2", "winners",
-           "winners_and_right_map", "run_budgeted", "check_penalties", "path_step", "path_start", "lane32",
+           "winners_and_right_map", "run_budgeted", "check_penalties", "path_step", "path_start", "lane",
            "sums_fit_uint16", "memory_model", "MEMORY_OPTIONS"]  # fmt: skip
 
 
@@ -65,13 +67,21 @@ def penalty2(p1, p2, gamma, adapt, i_here, i_prev):  # pragma: no cover - compil
     return max(q, p1 + 1) if p2 > p1 else p2
 
 
-@numba.njit(cache=True, inline="always")
-def lane32(v):  # pragma: no cover - compiled
-    """``v`` as int32. numba widens integer arithmetic to int64; truncating each result of a
-    path step lets LLVM keep the disparity loop in 32-bit lanes (8 a vector, and a native min,
-    where AVX2 has none for 64 bits: a compare and a blend). Every value of a path step fits:
-    below C's levels plus P2 (plus 2 P2 before MGM's halving)."""
-    return np.int32(v)
+def lane(v, like):
+    """``v`` in the lanes of a path step that writes into ``like`` (compiled code only): uint16
+    where ``like`` is a uint16 array (the sums fit 16 bits, :func:`sums_fit_uint16`, so every
+    value of a step does: below C's levels plus P2, or twice P2 before MGM's halving), else int32.
+    numba widens integer arithmetic to int64; truncating each result lets LLVM keep the
+    disparity loop in 16 or 32-bit lanes (16 or 8 a vector with AVX2, and a native min, which
+    AVX2 lacks for 64 bits): SGM's vertical path 0.50 -> 0.22-0.26 ns a cell in 16-bit lanes."""
+    raise NotImplementedError("lane() is for compiled kernels")
+
+
+@overload(lane, inline="always")
+def _lane(v, like):  # pragma: no cover - compiled
+    if isinstance(like, types.Array) and like.dtype == types.uint16:
+        return lambda v, like: np.uint16(v)
+    return lambda v, like: np.int32(v)
 
 
 @numba.njit(cache=True, inline="always")
@@ -80,26 +90,28 @@ def path_step(cost, prev, prev_min, out, acc, p1, p2, ndisp, first=False):  # pr
     (SGM's, and MGM's where one predecessor is inside the image): out[d] = C + min(L(d),
     L(d ± 1) + P1, min L + P2) - min L, added to the pixel's sums ``acc`` (S[y, x]) in the same
     loop (written, not added, on the ``first`` path: S need not be read while it holds zeros);
-    returns min(out)."""
-    jump = lane32(prev_min + p2)
+    returns min(out). Arithmetic in ``out``'s :func:`lane`."""
+    jump = lane(prev_min + p2, out)
     if ndisp == 1:
-        v = np.int32(cost[0]) + min(np.int32(prev[0]), jump) - prev_min
+        v = lane(lane(cost[0], out) + lane(min(lane(prev[0], out), jump) - prev_min, out), out)
         out[0] = v
         acc[0] = v if first else acc[0] + v
         return v
     # the two ends apart, so that the loop over the inner disparities has no branch (it vectorises)
-    v = lane32(np.int32(cost[0]) + min(np.int32(prev[0]), np.int32(prev[1]) + p1, jump) - prev_min)
+    low = lane(lane(prev[1], out) + p1, out)
+    v = lane(lane(cost[0], out) + lane(lane(min(lane(prev[0], out), low, jump), out) - prev_min, out), out)
     out[0] = v
     acc[0] = v if first else acc[0] + v
     best = v
     for d in range(1, ndisp - 1):
-        low = lane32(min(lane32(prev[d - 1]), lane32(prev[d + 1])) + p1)
-        v = lane32(lane32(cost[d]) + lane32(lane32(min(lane32(prev[d]), low, jump)) - prev_min))
+        low = lane(lane(min(lane(prev[d - 1], out), lane(prev[d + 1], out)), out) + p1, out)
+        v = lane(lane(cost[d], out) + lane(lane(min(lane(prev[d], out), low, jump), out) - prev_min, out), out)
         out[d] = v
         acc[d] = v if first else acc[d] + v
         best = min(best, v)
     last = ndisp - 1
-    v = np.int32(cost[last]) + min(np.int32(prev[last]), np.int32(prev[last - 1]) + p1, jump) - prev_min
+    low = lane(lane(prev[last - 1], out) + p1, out)
+    v = lane(lane(cost[last], out) + lane(lane(min(lane(prev[last], out), low, jump), out) - prev_min, out), out)
     out[last] = v
     acc[last] = v if first else acc[last] + v
     return min(best, v)
@@ -109,9 +121,9 @@ def path_step(cost, prev, prev_min, out, acc, p1, p2, ndisp, first=False):  # pr
 def path_start(cost, out, acc, ndisp, first=False):  # pragma: no cover - compiled
     """A path's first pixel (no predecessor inside the image): L = C, added to its sums
     ``acc``; returns min(L)."""
-    m = np.int32(1 << 30)
+    m = lane(cost[0], out)
     for d in range(ndisp):
-        v = np.int32(cost[d])
+        v = lane(cost[d], out)
         out[d] = v
         acc[d] = cost[d] if first else acc[d] + cost[d]
         m = min(m, v)

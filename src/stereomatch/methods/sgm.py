@@ -90,8 +90,8 @@ def _aggregate_row_pair(C, S, img, p1, p2, gamma, adapt):  # pragma: no cover - 
     separate passes read C twice and S once more from memory)."""
     H, W, D = C.shape
     for y in numba.prange(H):
-        prev = np.empty(D, np.int32)
-        cur = np.empty(D, np.int32)
+        prev = np.empty(D, S.dtype)  # S's type: 16-bit lanes where the sums fit (semiglobal.lane)
+        cur = np.empty(D, S.dtype)
         for dx in (1, -1):
             first = dx > 0
             x0 = 0 if first else W - 1
@@ -109,7 +109,7 @@ def _aggregate_sweep(C, S, img, dx, dy, p1, p2, gamma, adapt):  # pragma: no cov
 
     L of the last three rows lives in a ring buffer (only rows y - 1 and y - 2 are read)."""
     H, W, D = C.shape
-    ring = np.empty((3, W, D), np.int32)
+    ring = np.empty((3, W, D), S.dtype)
     ring_min = np.empty((3, W), np.int32)
     step = 1 if dy > 0 else -1
     y0 = 0 if dy > 0 else H - 1
@@ -140,8 +140,8 @@ def _aggregate_columns(C, S, img, dy, p1, p2, gamma, adapt, block):  # pragma: n
     for b in numba.prange((W + block - 1) // block):
         xa = b * block
         n = min(W, xa + block) - xa
-        prev = np.empty((n, D), np.int32)
-        cur = np.empty((n, D), np.int32)
+        prev = np.empty((n, D), S.dtype)
+        cur = np.empty((n, D), S.dtype)
         prev_min = np.empty(n, np.int32)
         for i in range(n):
             prev_min[i] = _start(C[y0, xa + i], prev[i], S[y0, xa + i], D)
