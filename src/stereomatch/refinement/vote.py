@@ -29,8 +29,9 @@ def _count_row(bins, hist, qy, x0, x1, sign):  # pragma: no cover - compiled
     into the last bin, which never wins); the number of pixels, signed. Even and odd columns
     count into the two rows of ``hist`` (2, ndisp + 1): neighbours mostly agree, and repeated
     increments of one bin would wait on each other."""
-    for qx in range(x0, x1 + 1):
-        hist[qx & 1, bins[qy, qx]] += sign
+    row = bins[qy]
+    for qx in range(np.uint64(x0), np.uint64(x1 + 1)):  # unsigned: no negative-index tests
+        hist[qx & np.uint64(1), np.uint64(row[qx])] += sign
     return sign * (x1 - x0 + 1)
 
 
