@@ -34,9 +34,12 @@ def test_census_codes_follow_the_definition(rng, window):
         np.testing.assert_array_equal(census.census_transform(img, wh, ww), expect)
 
 
-def test_hamming_is_popcount_of_xor(rng):
-    a = rng.integers(0, 2**62, (4, 6), dtype=np.uint64)
-    b = rng.integers(0, 2**62, (4, 6), dtype=np.uint64)
+@pytest.mark.parametrize("dtype, top", [(np.uint64, 2**62), (np.uint32, 2**32)])
+def test_hamming_is_popcount_of_xor(rng, dtype, top):
+    """Codes of 63 bits in uint64, of 32 bits in uint32 (the 32-bit popcount), all bits set too."""
+    a = rng.integers(0, top, (4, 6), dtype=np.uint64).astype(dtype)
+    b = rng.integers(0, top, (4, 6), dtype=np.uint64).astype(dtype)
+    a[0, 0], b[0, 0] = top - 1, 0
     out = np.empty((4, 6), np.float32)
     census.hamming_slice(a, b, 0, out)
     expect = np.array([[bin(int(x) ^ int(y)).count("1") for x, y in zip(ra, rb)] for ra, rb in zip(a, b)])
@@ -49,6 +52,16 @@ def test_hamming_is_popcount_of_xor(rng):
     np.testing.assert_array_equal(scaled, vol.astype(np.uint16) * 170)
     np.testing.assert_array_equal(vol[:, 2:, 2], [[bin(int(x) ^ int(y)).count("1") for x, y in zip(ra[2:], rb[:-2])]
                                                  for ra, rb in zip(a, b)])  # fmt: skip
+    np.testing.assert_array_equal(vol[:, :2, 2], [[bin(int(x) ^ int(rb[0])).count("1") for x in ra[:2]]
+                                                 for ra, rb in zip(a, b)])  # fmt: skip
+
+
+def test_codes_of_short_strings_are_32_bit_with_the_same_bits():
+    img = np.random.default_rng(3).uniform(0, 255, (9, 11)).astype(np.float32)
+    for window, dtype in (((5, 5), np.uint32), ((3, 3), np.uint32), ((7, 7), np.uint64)):
+        cl, _ = census.codes(img, img, window)
+        assert cl.dtype == dtype
+        np.testing.assert_array_equal(cl.astype(np.uint64), census.census_transform(img, *window))
 
 
 def test_census_ignores_monotonic_changes():

@@ -2,8 +2,9 @@
 
 Each pixel becomes a bit string, one bit per pixel of its ``census.window`` (h × w, centre
 excluded): 1 where that neighbour is darker than the centre. Strings are packed into uint64
-(at most 63 bits: 5 × 5 → 24, 7 × 7 → 48, 9 × 7 → 62), and the cost of a disparity is the
-number of differing bits, by popcount. It depends only on the *order* of grey levels around a
+(at most 63 bits: 5 × 5 → 24, 7 × 7 → 48, 9 × 7 → 62; the matching takes them as uint32 where
+they fit 32 bits, for a popcount in 32-bit lanes), and the cost of a disparity is the number of
+differing bits, by popcount. It depends only on the *order* of grey levels around a
 pixel, so a gain, bias or any monotonic change between the views (exposure, lighting) leaves
 it unchanged — the radiometric changes that break SAD and MSE.
 
@@ -18,6 +19,8 @@ from __future__ import annotations
 
 import numba
 import numpy as np
+from numba import types
+from numba.extending import overload
 
 from ..spec import CostSpec, Option
 from . import combine, prepare_gray
@@ -54,12 +57,32 @@ def census_transform(img, wh, ww):
     return _census_padded(pad, h, w, int(wh), int(ww))
 
 
-@numba.njit(cache=True, inline="always")
-def _popcount(v):  # pragma: no cover - compiled
-    v = v - ((v >> np.uint64(1)) & np.uint64(0x5555555555555555))
-    v = (v & np.uint64(0x3333333333333333)) + ((v >> np.uint64(2)) & np.uint64(0x3333333333333333))
-    v = (v + (v >> np.uint64(4))) & np.uint64(0x0F0F0F0F0F0F0F0F)
-    return (v * np.uint64(0x0101010101010101)) >> np.uint64(56)
+def _popcount(v):
+    """The number of set bits of a census code (compiled code only): 32-bit arithmetic for
+    uint32 codes (:func:`codes` packs strings of at most 32 bits so: 8 lanes a vector and a
+    native multiply, where AVX2 has neither for 64 bits), else 64-bit."""
+    raise NotImplementedError("_popcount() is for compiled kernels")
+
+
+@overload(_popcount, inline="always")
+def _popcount_of(v):  # pragma: no cover - compiled
+    if v == types.uint32:
+
+        def count32(v):
+            v = np.uint32(v - np.uint32((v >> np.uint32(1)) & np.uint32(0x55555555)))
+            v = np.uint32((v & np.uint32(0x33333333)) + ((v >> np.uint32(2)) & np.uint32(0x33333333)))
+            v = np.uint32((v + np.uint32(v >> np.uint32(4))) & np.uint32(0x0F0F0F0F))
+            return np.uint32(np.uint32(v * np.uint32(0x01010101)) >> np.uint32(24))
+
+        return count32
+
+    def count64(v):
+        v = v - ((v >> np.uint64(1)) & np.uint64(0x5555555555555555))
+        v = (v & np.uint64(0x3333333333333333)) + ((v >> np.uint64(2)) & np.uint64(0x3333333333333333))
+        v = (v + (v >> np.uint64(4))) & np.uint64(0x0F0F0F0F0F0F0F0F)
+        return (v * np.uint64(0x0101010101010101)) >> np.uint64(56)
+
+    return count64
 
 
 @numba.njit(cache=True, parallel=True, nogil=True)
@@ -78,11 +101,14 @@ def hamming_volume(cl, cr, ndisp, out, scale):  # pragma: no cover - compiled
     dtype (``scale`` a uint64; uint8 at scale 1), (H, W, D) layout (SGM)."""
     h, w = cl.shape
     for y in numba.prange(h):
+        right = cr[y]
         for x in range(w):
-            a = cl[y, x]
-            for d in range(ndisp):
-                xr = x - d if x >= d else 0
-                out[y, x, d] = _popcount(a ^ cr[y, xr]) * scale
+            a, cell = cl[y, x], out[y, x]
+            inside = min(ndisp, x + 1)
+            for d in range(inside):  # unsigned index: numba then tests none for a negative value
+                cell[d] = _popcount(a ^ right[np.uint64(x - d)]) * scale
+            for d in range(inside, ndisp):  # x - d < 0: the right view's first column
+                cell[d] = _popcount(a ^ right[0]) * scale
 
 
 def bits(window) -> int:
@@ -91,9 +117,13 @@ def bits(window) -> int:
 
 
 def codes(left, right, window):
-    """Census codes of both gray views: two (H, W) uint64 arrays."""
+    """Census codes of both gray views: two (H, W) uint32 arrays where the strings fit 32 bits
+    (5 x 5 and smaller windows), else uint64."""
     lf, rf = (np.ascontiguousarray(np.asarray(a, np.float32)) for a in (left, right))
-    return census_transform(lf, *window), census_transform(rf, *window)
+    cl, cr = census_transform(lf, *window), census_transform(rf, *window)
+    if bits(window) <= 32:  # the same bits: a popcount in 32-bit lanes
+        return cl.astype(np.uint32), cr.astype(np.uint32)
+    return cl, cr
 
 
 def integer_volume(left, right, ndisp, window=(5, 5)):
