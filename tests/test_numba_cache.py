@@ -11,8 +11,12 @@ import sys
 from pathlib import Path
 
 SRC = Path(__file__).resolve().parents[1] / "src" / "stereomatch"
+# bm-sad, and sgm-census with its refinement chain: the path steps, the selection and census
+# compile by their arrays' types (a kernel taking a compiled function as an argument was
+# compiled again in every fresh process: numba's cache cannot key on it)
 RUN = ("import numpy as np\nfrom stereomatch import match\nr = np.random.default_rng(0).uniform(0, 255, (24, 40))\n"
        "d = match(np.roll(r, 2, 1), r, method='bm', cost='sad', ndisp=4, window=5)\n"
+       "match(np.roll(r, 2, 1), r, method='sgm', cost='census', ndisp=4)\n"
        "print(int(np.median(d[:, 8:])))\n")  # fmt: skip
 
 

@@ -128,7 +128,7 @@ def test_keyed_volume_selection_equals_the_compare_and_branch_scan(rng, dtype, t
     """The branch-free selection of integer volumes (keys S << 16 | d in 32 bits for 16-bit
     sums, S << 32 | d in 64 bits else) gives the scan's five maps exactly, at the dtype's
     extremes too; 16-bit sums give the same maps with either key."""
-    from stereomatch.disparity import _key32, _winners_keyed, _winners_scan, volume_winners
+    from stereomatch.disparity import _winners_keyed, _winners_scan, volume_winners
 
     S = rng.integers(0, top, (6, 61, 19), endpoint=True, dtype=np.uint64).astype(dtype)
     S[0] = top  # a row of maxima: every candidate ties
@@ -136,7 +136,7 @@ def test_keyed_volume_selection_equals_the_compare_and_branch_scan(rng, dtype, t
         expected = _winners_scan(S, want_right)
         for a, b in zip(volume_winners(S, want_right), expected):
             np.testing.assert_array_equal(a, b)
-        wide = _winners_keyed(S, want_right, _key32, np.uint64(2**64 - 1), np.uint64(2**32 - 1))
+        wide = _winners_keyed(S.astype(np.uint32), want_right)  # the 64-bit keys
         for a, b in zip(wide, expected):
             np.testing.assert_array_equal(a, b)
 

@@ -13,6 +13,7 @@ from collections.abc import Iterator
 
 import numba
 import numpy as np
+from numba.extending import overload
 
 __all__ = [
     "winner_take_all",
@@ -169,31 +170,47 @@ def _selection_maps(H, W):  # pragma: no cover - compiled
             np.empty((H, W), np.float32), np.full((H, W), np.nan, np.float32))  # fmt: skip
 
 
-@numba.njit(cache=True, inline="always")
-def _key16(s, d):  # pragma: no cover - compiled
-    """The key of 16-bit sums: ``s << 16 | d`` in 32 bits (each step truncated, so that the
-    minimum runs in 8 lanes of a native unsigned 32-bit min)."""
-    return np.uint32(np.uint32(np.uint32(s) << np.uint32(16)) | np.uint32(d))
+def _key(s, d, S):
+    """The selection's key of sum ``s`` at disparity ``d`` in volume ``S`` (compiled code only):
+    ``s << 16 | d`` in 32 bits for sums of at most 16 bits (each step truncated, so that the
+    minimum runs in 8 lanes of AVX2's native unsigned 32-bit min), else ``s << 32 | d`` in 64
+    bits. Chosen by S's type when a kernel compiles (a function passed in instead would make
+    every fresh process compile the kernel again: numba's cache cannot key on it)."""
+    raise NotImplementedError("_key() is for compiled kernels")
 
 
-@numba.njit(cache=True, inline="always")
-def _key32(s, d):  # pragma: no cover - compiled
-    """The key of 32-bit sums: ``s << 32 | d`` in 64 bits."""
-    return (np.uint64(s) << np.uint64(32)) | np.uint64(d)
+@overload(_key, inline="always")
+def _key_of(s, d, S):  # pragma: no cover - compiled
+    if S.dtype.bitwidth <= 16:
+        return lambda s, d, S: np.uint32(np.uint32(np.uint32(s) << np.uint32(16)) | np.uint32(d))
+    return lambda s, d, S: (np.uint64(s) << np.uint64(32)) | np.uint64(d)
+
+
+def _key_bounds(S):
+    """(the largest key, the mask of d) in :func:`_key`'s type for volume ``S`` (compiled only)."""
+    raise NotImplementedError("_key_bounds() is for compiled kernels")
+
+
+@overload(_key_bounds, inline="always")
+def _key_bounds_of(S):  # pragma: no cover - compiled
+    if S.dtype.bitwidth <= 16:
+        return lambda S: (np.uint32(0xFFFFFFFF), np.uint32(0xFFFF))
+    return lambda S: (np.uint64(0xFFFFFFFFFFFFFFFF), np.uint64(0xFFFFFFFF))
 
 
 @numba.njit(cache=True, parallel=True, nogil=True)
-def _winners_keyed(S, want_right, key, top, low):  # pragma: no cover - compiled
-    """:func:`volume_winners` for unsigned integer volumes of at most 32 bits.
+def _winners_keyed(S, want_right):  # pragma: no cover - compiled
+    """:func:`volume_winners` for unsigned integer volumes of at most 32 bits (of at most 65536
+    disparities where the sums have 16 bits).
 
-    Each candidate is the key ``key(S, d)`` = ``S << b | d`` (b bits for d: 16 with 16-bit
-    sums, :func:`_key16`, else 32, :func:`_key32`; ``top``: the key type's largest value,
-    ``low``: its mask of d): the smallest key is the smallest cost and, among equal costs, the
-    smallest d, so "the first of equal minima" is a plain minimum, with no branch, that
-    vectorises (the compare-and-branch scan of the right map ran at a third of the speed). The
-    right pixels' running minima are kept in reversed order, so that the candidates of one
-    column (right pixels x, x - 1, ..., x - D + 1) lie contiguous."""
+    Each candidate is the key :func:`_key` = ``S << b | d`` (b = 16 bits for d with 16-bit
+    sums, else 32): the smallest key is the smallest cost and, among equal costs, the smallest
+    d, so "the first of equal minima" is a plain minimum, with no branch, that vectorises (the
+    compare-and-branch scan of the right map ran at a third of the speed). The right pixels'
+    running minima are kept in reversed order, so that the candidates of one column (right
+    pixels x, x - 1, ..., x - D + 1) lie contiguous."""
     H, W, D = S.shape
+    top, low = _key_bounds(S)
     best, c_prev, c_best, c_next, right = _selection_maps(H, W)
     for y in numba.prange(H):
         keys = np.full(W + D, top)  # keys[W - 1 - xr]: right pixel xr's running minimum
@@ -201,7 +218,7 @@ def _winners_keyed(S, want_right, key, top, low):  # pragma: no cover - compiled
             row = S[y, x]
             k = top
             for d in range(D):
-                k = min(k, key(row[d], d))
+                k = min(k, _key(row[d], d, S))
             b = np.int64(k & low)
             best[y, x] = b
             c_best[y, x] = row[b]
@@ -209,10 +226,10 @@ def _winners_keyed(S, want_right, key, top, low):  # pragma: no cover - compiled
             c_next[y, x] = row[b + 1] if b < D - 1 else np.inf
             if want_right:
                 base = W - 1 - x  # right pixel x - d sits at base + d; x itself starts here
-                keys[base] = key(row[0], 0)
+                keys[base] = _key(row[0], 0, S)
                 seg = keys[base : base + min(D, x + 1)]
                 for d in range(1, seg.size):
-                    seg[d] = min(seg[d], key(row[d], d))
+                    seg[d] = min(seg[d], _key(row[d], d, S))
         if want_right:
             for xr in range(W):
                 right[y, xr] = keys[W - 1 - xr] & low
@@ -224,10 +241,10 @@ def volume_winners(S, want_right: bool):
     minima) with the costs at d - 1, d, d + 1 for the parabola, and (with ``want_right``, else
     all NaN) the right map ``argmin_d S(x + d, d)`` (first of equal minima): five (H, W)
     float32 maps."""
-    if S.dtype.kind == "u" and S.dtype.itemsize <= 2 and S.shape[2] <= 1 << 16:
-        return _winners_keyed(S, want_right, _key16, np.uint32(0xFFFFFFFF), np.uint32(0xFFFF))
+    if S.dtype.kind == "u" and S.dtype.itemsize <= 2 and S.shape[2] > 1 << 16:
+        S = S.astype(np.uint32)  # d does not fit the 16 bits of the narrow key
     if S.dtype.kind == "u" and S.dtype.itemsize <= 4:
-        return _winners_keyed(S, want_right, _key32, np.uint64(0xFFFFFFFFFFFFFFFF), np.uint64(0xFFFFFFFF))
+        return _winners_keyed(S, want_right)
     return _winners_scan(S, want_right)
 
 
