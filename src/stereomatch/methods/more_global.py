@@ -117,8 +117,9 @@ def _step2(cost, la, ma, qa, lb, mb, qb, out, acc, p1, ndisp):  # pragma: no cov
 def _pixel(C, img, L, S, mins, x, y, dx, dy, p1, p2, gamma, adapt):  # pragma: no cover - compiled
     """L_r(y, x, :) and its minimum from the two predecessors (already computed), added to S
     (no separate pass over the volume per direction); one predecessor inside the image counts
-    whole (SGM's step), none leaves L = C. int32 arithmetic, stored in L's type: every value is
-    below C's levels plus P2, which uint16 holds where :func:`.semiglobal.sums_fit_uint16`."""
+    whole (SGM's step), none leaves L = C. Arithmetic in L's lane (:func:`.semiglobal.lane`:
+    uint16 where L is, else int32): every value is below C's levels plus P2, which uint16 holds
+    where :func:`.semiglobal.sums_fit_uint16`."""
     H, W, D = C.shape
     px, py = -dy, dx
     ax, ay, bx, by = x - dx, y - dy, x - px, y - py
