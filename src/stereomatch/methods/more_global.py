@@ -29,7 +29,7 @@ import numpy as np
 from ..scratch import empty as scratch_empty
 from ..spec import Option, OptionError
 from . import semiglobal as sg
-from .semiglobal import lane
+from .semiglobal import lane, step_excess, step_low
 
 #: The 8 directions (dx, dy) of MGM; the first 4 are the 4-direction set.
 DIRECTIONS = sg.DIRECTIONS[:8]
@@ -72,42 +72,36 @@ def scan(dx: int, dy: int, h: int, w: int):
 
 
 @numba.njit(cache=True, inline="always")
-def _term(l, d, p1, j, m, like):  # pragma: no cover - compiled
-    """min(L(d), min(L(d - 1), L(d + 1)) + P1, j) - m for an inner disparity d, in ``like``'s
-    :func:`~.semiglobal.lane`."""
-    low = lane(lane(min(lane(l[d - 1], like), lane(l[d + 1], like)), like) + p1, like)
-    return lane(lane(min(lane(l[d], like), low, j), like) - m, like)
-
-
-@numba.njit(cache=True, inline="always")
 def _step2(cost, la, ma, qa, lb, mb, qb, out, acc, p1, ndisp):  # pragma: no cover - compiled
     """One step from both predecessors: out[d] = C + (t_a(d) + t_b(d)) // 2 with each term
-    t(d) = min(L(d), L(d ± 1) + P1, min L + P2') - min L (P2' that predecessor's adapted P2),
-    added to ``acc``; returns min(out). The two ends apart, so that the loop over the inner
-    disparities has no branch (it vectorises); arithmetic in ``out``'s lane (uint16 where the
-    sums fit 16 bits, else int32)."""
+    t(d) = min(L(d), L(d ± 1) + P1, min L + P2') - min L (P2' that predecessor's adapted P2,
+    :func:`~.semiglobal.step_excess`), added to ``acc``; returns min(out). The two ends apart,
+    so that the loop over the inner disparities has no branch (it vectorises); arithmetic in
+    ``out``'s lane (uint16 where the sums fit 16 bits, else int32)."""
     ja, jb = lane(ma + qa, out), lane(mb + qb, out)
     if ndisp == 1:
-        v = lane(np.int32(cost[0]) + ((min(la[0], ja) - ma + min(lb[0], jb) - mb) >> 1), out)
+        t = lane(step_excess(la[0], ja, ja, ma, out) + step_excess(lb[0], jb, jb, mb, out), out)
+        v = lane(lane(cost[0], out) + lane(t >> 1, out), out)
         out[0] = v
         acc[0] += v
         return v
-    ta = min(la[0], la[1] + p1, ja) - ma
-    tb = min(lb[0], lb[1] + p1, jb) - mb
-    v = lane(np.int32(cost[0]) + ((ta + tb) >> 1), out)
+    ta = step_excess(la[0], lane(lane(la[1], out) + p1, out), ja, ma, out)
+    tb = step_excess(lb[0], lane(lane(lb[1], out) + p1, out), jb, mb, out)
+    v = lane(lane(cost[0], out) + lane(lane(ta + tb, out) >> 1, out), out)
     out[0] = v
     acc[0] += v
     best = v
     for d in range(1, ndisp - 1):
-        t = lane(_term(la, d, p1, ja, ma, out) + _term(lb, d, p1, jb, mb, out), out)
-        v = lane(lane(cost[d], out) + lane(t >> 1, out), out)
+        ta = step_excess(la[d], step_low(la, d, p1, out), ja, ma, out)
+        tb = step_excess(lb[d], step_low(lb, d, p1, out), jb, mb, out)
+        v = lane(lane(cost[d], out) + lane(lane(ta + tb, out) >> 1, out), out)
         out[d] = v
         acc[d] += v
         best = min(best, v)
     e = ndisp - 1
-    ta = min(la[e], la[e - 1] + p1, ja) - ma
-    tb = min(lb[e], lb[e - 1] + p1, jb) - mb
-    v = lane(np.int32(cost[e]) + ((ta + tb) >> 1), out)
+    ta = step_excess(la[e], lane(lane(la[e - 1], out) + p1, out), ja, ma, out)
+    tb = step_excess(lb[e], lane(lane(lb[e - 1], out) + p1, out), jb, mb, out)
+    v = lane(lane(cost[e], out) + lane(lane(ta + tb, out) >> 1, out), out)
     out[e] = v
     acc[e] += v
     return min(best, v)

@@ -22,7 +22,7 @@ from ..spec import Option, OptionError
 __all__ = ["DIRECTIONS", "REFINE", "REFINE_GRIDS", "OPTIONS", "PENALTIES", "GRID_CENTRES", "PENALTY_GRIDS",
            "FINE_LEVELS", "penalties", "quantisation", "quantised_volume", "penalty2", "winners",
            "winners_and_right_map", "run_budgeted", "check_penalties", "path_step", "path_start", "lane",
-           "sums_fit_uint16", "memory_model", "MEMORY_OPTIONS"]  # fmt: skip
+           "step_low", "step_excess", "sums_fit_uint16", "memory_model", "MEMORY_OPTIONS"]  # fmt: skip
 
 
 #: The semi-global methods' refinement (Hirschmüller 2008; Mei et al. 2011): the left-right
@@ -85,6 +85,20 @@ def _lane(v, like):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, inline="always")
+def step_low(prev, d, p1, like):  # pragma: no cover - compiled
+    """min(L(d - 1), L(d + 1)) + P1 for an inner disparity d, in ``like``'s :func:`lane`."""
+    return lane(lane(min(lane(prev[d - 1], like), lane(prev[d + 1], like)), like) + p1, like)
+
+
+@numba.njit(cache=True, inline="always")
+def step_excess(prev_d, low, jump, prev_min, like):  # pragma: no cover - compiled
+    """A predecessor's term of a path step, min(L(d), ``low``, ``jump``) - min L, in ``like``'s
+    :func:`lane` (``low``: the neighbours' :func:`step_low`, or at an end of the range the one
+    neighbour + P1; ``jump``: min L + P2)."""
+    return lane(lane(min(lane(prev_d, like), low, jump), like) - prev_min, like)
+
+
+@numba.njit(cache=True, inline="always")
 def path_step(cost, prev, prev_min, out, acc, p1, p2, ndisp, first=False):  # pragma: no cover - compiled
     """One path step for one pixel from one predecessor's ``prev`` = L(p - r, :) and its minimum
     (SGM's, and MGM's where one predecessor is inside the image): out[d] = C + min(L(d),
@@ -93,25 +107,23 @@ def path_step(cost, prev, prev_min, out, acc, p1, p2, ndisp, first=False):  # pr
     returns min(out). Arithmetic in ``out``'s :func:`lane`."""
     jump = lane(prev_min + p2, out)
     if ndisp == 1:
-        v = lane(lane(cost[0], out) + lane(min(lane(prev[0], out), jump) - prev_min, out), out)
+        v = lane(lane(cost[0], out) + step_excess(prev[0], jump, jump, prev_min, out), out)
         out[0] = v
         acc[0] = v if first else acc[0] + v
         return v
     # the two ends apart, so that the loop over the inner disparities has no branch (it vectorises)
-    low = lane(lane(prev[1], out) + p1, out)
-    v = lane(lane(cost[0], out) + lane(lane(min(lane(prev[0], out), low, jump), out) - prev_min, out), out)
+    v = lane(lane(cost[0], out) + step_excess(prev[0], lane(lane(prev[1], out) + p1, out), jump, prev_min, out), out)
     out[0] = v
     acc[0] = v if first else acc[0] + v
     best = v
     for d in range(1, ndisp - 1):
-        low = lane(lane(min(lane(prev[d - 1], out), lane(prev[d + 1], out)), out) + p1, out)
-        v = lane(lane(cost[d], out) + lane(lane(min(lane(prev[d], out), low, jump), out) - prev_min, out), out)
+        v = lane(lane(cost[d], out) + step_excess(prev[d], step_low(prev, d, p1, out), jump, prev_min, out), out)
         out[d] = v
         acc[d] = v if first else acc[d] + v
         best = min(best, v)
     last = ndisp - 1
     low = lane(lane(prev[last - 1], out) + p1, out)
-    v = lane(lane(cost[last], out) + lane(lane(min(lane(prev[last], out), low, jump), out) - prev_min, out), out)
+    v = lane(lane(cost[last], out) + step_excess(prev[last], low, jump, prev_min, out), out)
     out[last] = v
     acc[last] = v if first else acc[last] + v
     return min(best, v)
