@@ -73,7 +73,7 @@ def lane(v, like):
     value of a step does: below C's levels plus P2, or twice P2 before MGM's halving), else int32.
     numba widens integer arithmetic to int64; truncating each result lets LLVM keep the
     disparity loop in 16 or 32-bit lanes (16 or 8 a vector with AVX2, and a native min, which
-    AVX2 lacks for 64 bits): SGM's vertical path 0.50 -> 0.22-0.26 ns a cell in 16-bit lanes."""
+    AVX2 lacks for 64 bits): SGM's vertical path 0.50 -> 0.29-0.34 ns a cell in 16-bit lanes."""
     raise NotImplementedError("lane() is for compiled kernels")
 
 
