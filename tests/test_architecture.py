@@ -74,7 +74,7 @@ LAYERS = [
     # 0: no stereomatch module above; scoring depends on no step
     {"spec", "option_spec", "io", "memory", "_kernels", "features", "texture", "difficulty", "families", "metrics",
      "presets", "directions", "support", "discovery", "depth", "disparity", "confidence", "bands", "match_checks",
-     "disparity_range", "bound", "selections", "scratch"},
+     "disparity_range", "bound", "selections", "scratch", "prefetch"},
     {"costs", "aggregation", "datasets", "preprocess"},  # 1: ingredients
     {"methods", "refinement"},  # 2: the steps
     {"registry", "options"},  # 3

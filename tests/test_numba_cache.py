@@ -11,12 +11,16 @@ import sys
 from pathlib import Path
 
 SRC = Path(__file__).resolve().parents[1] / "src" / "stereomatch"
-# bm-sad, and sgm-census with its refinement chain: the path steps, the selection and census
-# compile by their arrays' types (a kernel taking a compiled function as an argument was
-# compiled again in every fresh process: numba's cache cannot key on it)
+# bm-sad, sgm-census with its refinement chain, and MGM's column-line kernel: the path steps, the
+# selection and census compile by their arrays' types (a kernel taking a compiled function as an
+# argument was compiled again in every fresh process: numba's cache cannot key on it), and MGM's
+# column-line kernel holds a hand-made intrinsic (stereomatch.prefetch)
 RUN = ("import numpy as np\nfrom stereomatch import match\nr = np.random.default_rng(0).uniform(0, 255, (24, 40))\n"
        "d = match(np.roll(r, 2, 1), r, method='bm', cost='sad', ndisp=4, window=5)\n"
        "match(np.roll(r, 2, 1), r, method='sgm', cost='census', ndisp=4)\n"
+       "from stereomatch.methods import more_global as mg\nC = np.ones((9, 5, 3), np.uint16)\n"
+       "mg._path_diamonds(C, np.ones((9, 5), np.float32), C.copy(), C.copy(), -1, 1, -1, 0, 1, 1, np.int32(1),\n"
+       "                  np.int32(4), np.float32(16), True)\n"
        "print(int(np.median(d[:, 8:])))\n")  # fmt: skip
 
 
@@ -44,6 +48,14 @@ def test_a_second_fresh_process_loads_instead_of_compiling(tmp_path):
     out = second.stdout + second.stderr
     assert second.returncode == 0 and "data loaded" in out
     assert "data saved" not in out, "a kernel was compiled again in the second process"
+    # a kernel that cannot be cached saves and loads nothing (and is compiled in every process)
+    for what, p in (("data saved to", first), ("data loaded from", second)):
+        assert any("_path_diamonds" in f for f in _files(p, what)), what
+
+
+def _files(p, what: str) -> set[str]:
+    """The cache files that NUMBA_DEBUG_CACHE's lines say were saved or loaded."""
+    return {line.rsplit("'", 2)[-2] for line in (p.stdout + p.stderr).splitlines() if what in line}
 
 
 def test_a_cache_folder_that_cannot_be_written_falls_back(tmp_path):

@@ -26,6 +26,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from ..prefetch import prefetch_cells
 from ..scratch import empty as scratch_empty
 from ..spec import Option, OptionError
 from . import semiglobal as sg
@@ -162,6 +163,10 @@ def _tile_shape(width: int) -> tuple[int, int]:
 #: Lines per block of :func:`_path_diamonds` (the result does not depend on it).
 DEPTH = 32
 
+#: Pixels ahead that :func:`_path_diamonds` asks for a column line's vectors (4, 8 and 16
+#: measured alike on Motorcycle; 2 a little slower).
+AHEAD = 8
+
 
 def _diamond_shape(n: int) -> tuple[int, int]:
     """(pieces, lines per block) of :func:`_path_diamonds` for lines of ``n`` pixels: a few pieces
@@ -239,7 +244,10 @@ def _path_diamonds(C, img, L, S, dx, dy, a, b, chunks, depth, p1, p2, gamma, ada
     narrows by one position per line at the inner edges (everything it reads is its own or from
     before the block), phase B the triangles left between the pieces, which widen by one per line
     and read only phase A's pixels and their own. The same recursion on the same values as
-    :func:`_path`: the same L bit for bit."""
+    :func:`_path`: the same L bit for bit. Down a column the pixels lie a row apart, which no
+    hardware prefetcher follows: phase A asks for the C, S and L vectors :data:`AHEAD` pixels
+    ahead (:func:`~stereomatch.prefetch.prefetch_cells`; 42.6 -> 26.5 and 32.8 -> 18.9 ms for
+    the two column-line directions on a Motorcycle-sized volume)."""
     H, W, D = C.shape
     mins = np.empty((H, W), np.int32)
     along_x = b != 0  # the lines are rows (a whole row a wavefront), else columns
@@ -253,7 +261,12 @@ def _path_diamonds(C, img, L, S, dx, dy, a, b, chunks, depth, p1, p2, gamma, ada
             for r in range(rows):
                 lo = c0 + r if c > 0 else 0
                 hi = c1 - r if c1 < n else n
+                k = l0 + r if lstep > 0 else ln - 1 - (l0 + r)
                 for i in range(lo, hi):
+                    if not along_x and i + AHEAD < hi:  # a column: the pixels a row apart
+                        prefetch_cells(C, i + AHEAD, k)
+                        prefetch_cells(S, i + AHEAD, k)
+                        prefetch_cells(L, i + AHEAD, k)
                     _line_pixel(C, img, L, S, mins, l0 + r, i, along_x, ln, lstep, dx, dy, p1, p2, gamma, adapt)
         for c in numba.prange(chunks - 1):  # phase B: the triangles at the inner edges
             edge = min(n, (c + 1) * width)
