@@ -261,13 +261,17 @@ def _path_diamonds(C, img, L, S, dx, dy, a, b, chunks, depth, p1, p2, gamma, ada
             for r in range(rows):
                 lo = c0 + r if c > 0 else 0
                 hi = c1 - r if c1 < n else n
+                if along_x:
+                    for i in range(lo, hi):
+                        _line_pixel(C, img, L, S, mins, l0 + r, i, True, ln, lstep, dx, dy, p1, p2, gamma, adapt)
+                    continue
                 k = l0 + r if lstep > 0 else ln - 1 - (l0 + r)
-                for i in range(lo, hi):
-                    if not along_x and i + AHEAD < hi:  # a column: the pixels a row apart
+                for i in range(lo, hi):  # a column: its pixels a row apart
+                    if i + AHEAD < hi:
                         prefetch_cells(C, i + AHEAD, k)
                         prefetch_cells(S, i + AHEAD, k)
                         prefetch_cells(L, i + AHEAD, k)
-                    _line_pixel(C, img, L, S, mins, l0 + r, i, along_x, ln, lstep, dx, dy, p1, p2, gamma, adapt)
+                    _line_pixel(C, img, L, S, mins, l0 + r, i, False, ln, lstep, dx, dy, p1, p2, gamma, adapt)
         for c in numba.prange(chunks - 1):  # phase B: the triangles at the inner edges
             edge = min(n, (c + 1) * width)
             for r in range(1, rows):
