@@ -30,7 +30,7 @@ from ..prefetch import prefetch_cells
 from ..scratch import empty as scratch_empty
 from ..spec import Option, OptionError
 from . import semiglobal as sg
-from .semiglobal import lane, step_excess, step_low
+from .semiglobal import lane, step_end, step_excess, step_low
 
 #: The 8 directions (dx, dy) of MGM; the first 4 are the 4-direction set.
 DIRECTIONS = sg.DIRECTIONS[:8]
@@ -73,6 +73,12 @@ def scan(dx: int, dy: int, h: int, w: int):
 
 
 @numba.njit(cache=True, inline="always")
+def _halved(c, ta, tb, like):  # pragma: no cover - compiled
+    """C + (t_a + t_b) // 2 in ``like``'s :func:`~.semiglobal.lane`."""
+    return lane(lane(c, like) + lane(lane(ta + tb, like) >> 1, like), like)
+
+
+@numba.njit(cache=True, inline="always")
 def _step2(cost, la, ma, qa, lb, mb, qb, out, acc, p1, ndisp):  # pragma: no cover - compiled
     """One step from both predecessors: out[d] = C + (t_a(d) + t_b(d)) // 2 with each term
     t(d) = min(L(d), L(d ± 1) + P1, min L + P2') - min L (P2' that predecessor's adapted P2,
@@ -81,28 +87,27 @@ def _step2(cost, la, ma, qa, lb, mb, qb, out, acc, p1, ndisp):  # pragma: no cov
     ``out``'s lane (uint16 where the sums fit 16 bits, else int32)."""
     ja, jb = lane(ma + qa, out), lane(mb + qb, out)
     if ndisp == 1:
-        t = lane(step_excess(la[0], ja, ja, ma, out) + step_excess(lb[0], jb, jb, mb, out), out)
-        v = lane(lane(cost[0], out) + lane(t >> 1, out), out)
+        v = _halved(cost[0], step_excess(la[0], ja, ja, ma, out), step_excess(lb[0], jb, jb, mb, out), out)
         out[0] = v
         acc[0] += v
         return v
-    ta = step_excess(la[0], lane(lane(la[1], out) + p1, out), ja, ma, out)
-    tb = step_excess(lb[0], lane(lane(lb[1], out) + p1, out), jb, mb, out)
-    v = lane(lane(cost[0], out) + lane(lane(ta + tb, out) >> 1, out), out)
+    ta = step_excess(la[0], step_end(la, 1, p1, out), ja, ma, out)
+    tb = step_excess(lb[0], step_end(lb, 1, p1, out), jb, mb, out)
+    v = _halved(cost[0], ta, tb, out)
     out[0] = v
     acc[0] += v
     best = v
     for d in range(1, ndisp - 1):
         ta = step_excess(la[d], step_low(la, d, p1, out), ja, ma, out)
         tb = step_excess(lb[d], step_low(lb, d, p1, out), jb, mb, out)
-        v = lane(lane(cost[d], out) + lane(lane(ta + tb, out) >> 1, out), out)
+        v = _halved(cost[d], ta, tb, out)
         out[d] = v
         acc[d] += v
         best = min(best, v)
     e = ndisp - 1
-    ta = step_excess(la[e], lane(lane(la[e - 1], out) + p1, out), ja, ma, out)
-    tb = step_excess(lb[e], lane(lane(lb[e - 1], out) + p1, out), jb, mb, out)
-    v = lane(lane(cost[e], out) + lane(lane(ta + tb, out) >> 1, out), out)
+    ta = step_excess(la[e], step_end(la, e - 1, p1, out), ja, ma, out)
+    tb = step_excess(lb[e], step_end(lb, e - 1, p1, out), jb, mb, out)
+    v = _halved(cost[e], ta, tb, out)
     out[e] = v
     acc[e] += v
     return min(best, v)
@@ -226,9 +231,15 @@ def _path_tiles(C, img, L, S, dx, dy, a, b, row_major, so, si, th, tw, p1, p2, g
 
 
 @numba.njit(cache=True, inline="always")
+def _line_index(line, ln, lstep):  # pragma: no cover - compiled
+    """The row or column of the ``line``-th of ``ln`` lines in processing order (``lstep`` ±1)."""
+    return line if lstep > 0 else ln - 1 - line
+
+
+@numba.njit(cache=True, inline="always")
 def _line_pixel(C, img, L, S, mins, line, i, along_x, ln, lstep, dx, dy, p1, p2, gamma, adapt):  # pragma: no cover
     """Pixel ``i`` of the ``line``-th line in processing order (a row when ``along_x``)."""
-    k = line if lstep > 0 else ln - 1 - line
+    k = _line_index(line, ln, lstep)
     if along_x:
         _pixel(C, img, L, S, mins, i, k, dx, dy, p1, p2, gamma, adapt)
     else:
@@ -265,7 +276,7 @@ def _path_diamonds(C, img, L, S, dx, dy, a, b, chunks, depth, p1, p2, gamma, ada
                     for i in range(lo, hi):
                         _line_pixel(C, img, L, S, mins, l0 + r, i, True, ln, lstep, dx, dy, p1, p2, gamma, adapt)
                     continue
-                k = l0 + r if lstep > 0 else ln - 1 - (l0 + r)
+                k = _line_index(l0 + r, ln, lstep)
                 for i in range(lo, hi):  # a column: its pixels a row apart
                     if i + AHEAD < hi:
                         prefetch_cells(C, i + AHEAD, k)

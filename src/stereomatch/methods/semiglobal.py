@@ -22,7 +22,7 @@ from ..spec import Option, OptionError
 __all__ = ["DIRECTIONS", "REFINE", "REFINE_GRIDS", "OPTIONS", "PENALTIES", "GRID_CENTRES", "PENALTY_GRIDS",
            "FINE_LEVELS", "penalties", "quantisation", "quantised_volume", "penalty2", "winners",
            "winners_and_right_map", "run_budgeted", "check_penalties", "path_step", "path_start", "lane",
-           "step_low", "step_excess", "sums_fit_uint16", "memory_model", "MEMORY_OPTIONS"]  # fmt: skip
+           "step_low", "step_end", "step_excess", "sums_fit_uint16", "memory_model", "MEMORY_OPTIONS"]  # fmt: skip
 
 
 #: The semi-global methods' refinement (Hirschmüller 2008; Mei et al. 2011): the left-right
@@ -91,10 +91,17 @@ def step_low(prev, d, p1, like):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, inline="always")
+def step_end(prev, k, p1, like):  # pragma: no cover - compiled
+    """L(k) + P1 for the one neighbour k of an end of the disparity range, in ``like``'s
+    :func:`lane` (the ends' :func:`step_low`)."""
+    return lane(lane(prev[k], like) + p1, like)
+
+
+@numba.njit(cache=True, inline="always")
 def step_excess(prev_d, low, jump, prev_min, like):  # pragma: no cover - compiled
     """A predecessor's term of a path step, min(L(d), ``low``, ``jump``) - min L, in ``like``'s
-    :func:`lane` (``low``: the neighbours' :func:`step_low`, or at an end of the range the one
-    neighbour + P1; ``jump``: min L + P2)."""
+    :func:`lane` (``low``: the neighbours' :func:`step_low`, or at an end of the range
+    :func:`step_end`; ``jump``: min L + P2)."""
     return lane(lane(min(lane(prev_d, like), low, jump), like) - prev_min, like)
 
 
@@ -112,7 +119,7 @@ def path_step(cost, prev, prev_min, out, acc, p1, p2, ndisp, first=False):  # pr
         acc[0] = v if first else acc[0] + v
         return v
     # the two ends apart, so that the loop over the inner disparities has no branch (it vectorises)
-    v = lane(lane(cost[0], out) + step_excess(prev[0], lane(lane(prev[1], out) + p1, out), jump, prev_min, out), out)
+    v = lane(lane(cost[0], out) + step_excess(prev[0], step_end(prev, 1, p1, out), jump, prev_min, out), out)
     out[0] = v
     acc[0] = v if first else acc[0] + v
     best = v
@@ -122,8 +129,8 @@ def path_step(cost, prev, prev_min, out, acc, p1, p2, ndisp, first=False):  # pr
         acc[d] = v if first else acc[d] + v
         best = min(best, v)
     last = ndisp - 1
-    low = lane(lane(prev[last - 1], out) + p1, out)
-    v = lane(lane(cost[last], out) + step_excess(prev[last], low, jump, prev_min, out), out)
+    v = lane(lane(cost[last], out) + step_excess(prev[last], step_end(prev, last - 1, p1, out), jump, prev_min, out),
+             out)  # fmt: skip
     out[last] = v
     acc[last] = v if first else acc[last] + v
     return min(best, v)
