@@ -75,6 +75,31 @@ def test_the_parallel_kernels_equal_the_sequential_kernel_bit_for_bit(rng, direc
         assert 0 in (a, b)  # the diagonal directions: a whole row or column at a time
 
 
+@pytest.mark.parametrize("direction", [d for d in mg.DIRECTIONS if 0 in d])
+@pytest.mark.parametrize("wide", [False, True])
+def test_the_first_direction_writes_the_sums_it_would_add_to_zeros(rng, direction, wide):
+    """The first direction writes S (whatever it held) instead of adding to a zeroed S: the same
+    S and L bit for bit, in both lane widths."""
+    C = rng.integers(0, 3000 if wide else 200, (23, 37, 9)).astype(np.uint16)
+    img = rng.uniform(0, 255, (23, 37)).astype(np.float32)
+    dx, dy = direction
+    args = (np.int32(90 if wide else 9), np.int32(700 if wide else 70), np.float32(16.0), True)
+    l_type, s_type = (np.int32, np.uint32) if wide else (np.uint16, np.uint16)
+    want_l, got_l = np.empty(C.shape, l_type), np.empty(C.shape, l_type)
+    want_s, got_s = np.zeros(C.shape, s_type), np.full(C.shape, 12345, s_type)
+    mg._path_parallel(C, img, want_l, want_s, dx, dy, *args)
+    mg._path_parallel(C, img, got_l, got_s, dx, dy, *args, True)
+    np.testing.assert_array_equal(got_l, want_l)
+    np.testing.assert_array_equal(got_s, want_s)
+
+
+def test_a_diagonal_first_direction_is_refused():
+    C = np.zeros((5, 5, 3), np.uint16)
+    with pytest.raises(ValueError, match="axis direction"):
+        mg._path_parallel(C, np.zeros((5, 5), np.float32), C.copy(), C.copy(), 1, 1, np.int32(1), np.int32(2),
+                          np.float32(16.0), True, True)  # fmt: skip
+
+
 def _against_the_sequential_kernel(rng, direction, parallel):
     """``parallel(C, img, L, S, dx, dy, args)`` on a random volume (23 x 37, 9 disparities: not
     square) gives the same L and S as :func:`mg._path`, pixel after pixel."""

@@ -14,13 +14,16 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "stereomatch"
 # bm-sad, sgm-census with its refinement chain, and MGM's column-line kernel: the path steps, the
 # selection and census compile by their arrays' types (a kernel taking a compiled function as an
 # argument was compiled again in every fresh process: numba's cache cannot key on it), and MGM's
-# column-line kernel holds a hand-made intrinsic (stereomatch.prefetch)
+# column-line kernel holds a hand-made intrinsic (stereomatch.prefetch); its tile kernel's first
+# direction is chosen by a tuple's type (one compiled loop each)
 RUN = ("import numpy as np\nfrom stereomatch import match\nr = np.random.default_rng(0).uniform(0, 255, (24, 40))\n"
        "d = match(np.roll(r, 2, 1), r, method='bm', cost='sad', ndisp=4, window=5)\n"
        "match(np.roll(r, 2, 1), r, method='sgm', cost='census', ndisp=4)\n"
        "from stereomatch.methods import more_global as mg\nC = np.ones((9, 5, 3), np.uint16)\n"
        "mg._path_diamonds(C, np.ones((9, 5), np.float32), C.copy(), C.copy(), -1, 1, -1, 0, 1, 1, np.int32(1),\n"
        "                  np.int32(4), np.float32(16), True)\n"
+       "mg._path_tiles(C, np.ones((9, 5), np.float32), C.copy(), C.copy(), 1, 0, 1, 1, True, 1, 1, 2, 2, np.int32(1),\n"
+       "               np.int32(4), np.float32(16), True, (True,))\n"
        "print(int(np.median(d[:, 8:])))\n")  # fmt: skip
 
 
@@ -50,7 +53,8 @@ def test_a_second_fresh_process_loads_instead_of_compiling(tmp_path):
     assert "data saved" not in out, "a kernel was compiled again in the second process"
     # a kernel that cannot be cached saves and loads nothing (and is compiled in every process)
     for what, p in (("data saved to", first), ("data loaded from", second)):
-        assert any("_path_diamonds" in f for f in _files(p, what)), what
+        for kernel in ("_path_diamonds", "_path_tiles"):
+            assert any(kernel in f for f in _files(p, what)), (kernel, what)
 
 
 def _files(p, what: str) -> set[str]:

@@ -79,45 +79,47 @@ def _halved(c, ta, tb, like):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, inline="always")
-def _step2(cost, la, ma, qa, lb, mb, qb, out, acc, p1, ndisp):  # pragma: no cover - compiled
+def _step2(cost, la, ma, qa, lb, mb, qb, out, acc, p1, ndisp, first):  # pragma: no cover - compiled
     """One step from both predecessors: out[d] = C + (t_a(d) + t_b(d)) // 2 with each term
     t(d) = min(L(d), L(d ± 1) + P1, min L + P2') - min L (P2' that predecessor's adapted P2,
-    :func:`~.semiglobal.step_excess`), added to ``acc``; returns min(out). The two ends apart,
+    :func:`~.semiglobal.step_excess`), added to ``acc`` (written on the ``first`` direction, a
+    compile-time constant: S is not read while it holds nothing); returns min(out). The two ends apart,
     so that the loop over the inner disparities has no branch (it vectorises); arithmetic in
     ``out``'s lane (uint16 where the sums fit 16 bits, else int32)."""
     ja, jb = lane(ma + qa, out), lane(mb + qb, out)
     if ndisp == 1:
         v = _halved(cost[0], step_excess(la[0], ja, ja, ma, out), step_excess(lb[0], jb, jb, mb, out), out)
         out[0] = v
-        acc[0] += v
+        acc[0] = v if first else acc[0] + v
         return v
     ta = step_excess(la[0], step_end(la, 1, p1, out), ja, ma, out)
     tb = step_excess(lb[0], step_end(lb, 1, p1, out), jb, mb, out)
     v = _halved(cost[0], ta, tb, out)
     out[0] = v
-    acc[0] += v
+    acc[0] = v if first else acc[0] + v
     best = v
     for d in range(1, ndisp - 1):
         ta = step_excess(la[d], step_low(la, d, p1, out), ja, ma, out)
         tb = step_excess(lb[d], step_low(lb, d, p1, out), jb, mb, out)
         v = _halved(cost[d], ta, tb, out)
         out[d] = v
-        acc[d] += v
+        acc[d] = v if first else acc[d] + v
         best = min(best, v)
     e = ndisp - 1
     ta = step_excess(la[e], step_end(la, e - 1, p1, out), ja, ma, out)
     tb = step_excess(lb[e], step_end(lb, e - 1, p1, out), jb, mb, out)
     v = _halved(cost[e], ta, tb, out)
     out[e] = v
-    acc[e] += v
+    acc[e] = v if first else acc[e] + v
     return min(best, v)
 
 
 @numba.njit(cache=True, inline="always")
-def _pixel(C, img, L, S, mins, x, y, dx, dy, p1, p2, gamma, adapt):  # pragma: no cover - compiled
+def _pixel(C, img, L, S, mins, x, y, dx, dy, p1, p2, gamma, adapt, first=False):  # pragma: no cover - compiled
     """L_r(y, x, :) and its minimum from the two predecessors (already computed), added to S
     (no separate pass over the volume per direction); one predecessor inside the image counts
-    whole (SGM's step), none leaves L = C. Arithmetic in L's lane (:func:`.semiglobal.lane`:
+    whole (SGM's step), none leaves L = C. On the ``first`` direction (a compile-time constant)
+    L is written into S instead of added to it. Arithmetic in L's lane (:func:`.semiglobal.lane`:
     uint16 where L is, else int32): every value is below C's levels plus P2, which uint16 holds
     where :func:`.semiglobal.sums_fit_uint16`."""
     H, W, D = C.shape
@@ -129,13 +131,13 @@ def _pixel(C, img, L, S, mins, x, y, dx, dy, p1, p2, gamma, adapt):  # pragma: n
     if has_a and has_b:
         qa = np.int32(sg.penalty2(p1, p2, gamma, adapt, img[y, x], img[ay, ax]))
         qb = np.int32(sg.penalty2(p1, p2, gamma, adapt, img[y, x], img[by, bx]))
-        mins[y, x] = _step2(cost, L[ay, ax], mins[ay, ax], qa, L[by, bx], mins[by, bx], qb, out, acc, p1, D)
+        mins[y, x] = _step2(cost, L[ay, ax], mins[ay, ax], qa, L[by, bx], mins[by, bx], qb, out, acc, p1, D, first)
     elif has_a or has_b:
         qx, qy = (ax, ay) if has_a else (bx, by)
         q = np.int32(sg.penalty2(p1, p2, gamma, adapt, img[y, x], img[qy, qx]))
-        mins[y, x] = sg.path_step(cost, L[qy, qx], mins[qy, qx], out, acc, p1, q, D)
+        mins[y, x] = sg.path_step(cost, L[qy, qx], mins[qy, qx], out, acc, p1, q, D, first)
     else:
-        mins[y, x] = sg.path_start(cost, out, acc, D)
+        mins[y, x] = sg.path_start(cost, out, acc, D, first)
 
 
 @numba.njit(cache=True, nogil=True)
@@ -198,14 +200,18 @@ def wavefront(dx: int, dy: int) -> tuple[int, int]:
 
 
 @numba.njit(cache=True, parallel=True, nogil=True)
-def _path_tiles(C, img, L, S, dx, dy, a, b, row_major, so, si, th, tw, p1, p2, gamma, adapt):  # pragma: no cover
+def _path_tiles(C, img, L, S, dx, dy, a, b, row_major, so, si, th, tw, p1, p2, gamma, adapt, first=()):  # pragma: no cover
     """One axis direction, tile after tile: the image cut into ``th`` x ``tw`` (rows x columns)
     tiles taken a tile anti-diagonal ``a tx + b ty = t`` at a time, its tiles in parallel, each
     tile's pixels in the :func:`scan` order. An axis direction's two predecessors are a row and a
     column neighbour, so each lies in the same tile (earlier in the scan) or in a tile of a
     smaller t: the same L bit for bit as :func:`_path`, with one barrier per tile anti-diagonal
-    instead of one per pixel anti-diagonal (what stalls beside another process)."""
+    instead of one per pixel anti-diagonal (what stalls beside another process). ``first``: ``()``,
+    or ``(True,)`` on the first direction, which writes S instead of adding to it (no zeroed S
+    to read): a tuple's length is known when the kernel is compiled, so each case has its own
+    branch-free pixel loop (a run-time flag cost this loop its vectorisation: 2.2x slower)."""
     H, W, D = C.shape
+    write = len(first) > 0
     mins = np.empty((H, W), np.int32)
     TX, TY = -(-W // tw), -(-H // th)
     t0 = min(0, a * (TX - 1)) + min(0, b * (TY - 1))
@@ -227,7 +233,7 @@ def _path_tiles(C, img, L, S, dx, dy, a, b, row_major, so, si, th, tw, p1, p2, g
                     else:
                         x = x0 + o if so > 0 else x1 - 1 - o
                         y = y0 + i if si > 0 else y1 - 1 - i
-                    _pixel(C, img, L, S, mins, x, y, dx, dy, p1, p2, gamma, adapt)
+                    _pixel(C, img, L, S, mins, x, y, dx, dy, p1, p2, gamma, adapt, write)
 
 
 @numba.njit(cache=True, inline="always")
@@ -290,15 +296,18 @@ def _path_diamonds(C, img, L, S, dx, dy, a, b, chunks, depth, p1, p2, gamma, ada
                     _line_pixel(C, img, L, S, mins, l0 + r, i, along_x, ln, lstep, dx, dy, p1, p2, gamma, adapt)
 
 
-def _path_parallel(C, img, L, S, dx, dy, p1, p2, gamma, adapt):
-    """One direction's L (added to S) in parallel: an axis direction tile by tile
-    (:func:`_path_tiles`), a diagonal one whose wavefronts are whole rows or columns
-    (:func:`wavefront`) :data:`DEPTH` lines at a time (:func:`_path_diamonds`)."""
+def _path_parallel(C, img, L, S, dx, dy, p1, p2, gamma, adapt, first=False):
+    """One direction's L (added to S; written into it if ``first``, an axis direction's only) in
+    parallel: an axis direction tile by tile (:func:`_path_tiles`), a diagonal one whose
+    wavefronts are whole rows or columns (:func:`wavefront`) :data:`DEPTH` lines at a time
+    (:func:`_path_diamonds`)."""
     a, b = wavefront(dx, dy)
     if dx == 0 or dy == 0:
         _path_tiles(C, img, L, S, dx, dy, a, b, *scan(dx, dy, *C.shape[:2]), *_tile_shape(C.shape[1]), p1, p2, gamma,
-                    adapt)  # fmt: skip
+                    adapt, (True,) if first else ())  # fmt: skip
     else:
+        if first:
+            raise ValueError("the first direction of MGM's sums must be an axis direction")
         shape = _diamond_shape(C.shape[1] if b != 0 else C.shape[0])
         _path_diamonds(C, img, L, S, dx, dy, a, b, *shape, p1, p2, gamma, adapt)
 
@@ -345,7 +354,6 @@ def aggregate(C, img, paths: int, q1: int, q2: int, gamma: float, adapt: bool, n
     of a :class:`~stereomatch.scratch.Scratch` where one is given."""
     s_type, l_type = (np.uint16, np.uint16) if narrow else (np.uint32, np.int32)
     S, L = scratch_empty(scratch, "S", C.shape, s_type), scratch_empty(scratch, "L", C.shape, l_type)
-    S.fill(0)  # every direction adds to it
-    for dx, dy in DIRECTIONS[:paths]:
-        _path_parallel(C, img, L, S, dx, dy, np.int32(q1), np.int32(q2), np.float32(gamma), adapt)
+    for i, (dx, dy) in enumerate(DIRECTIONS[:paths]):  # the first (an axis direction) writes S, the others add
+        _path_parallel(C, img, L, S, dx, dy, np.int32(q1), np.int32(q2), np.float32(gamma), adapt, i == 0)
     return S
