@@ -200,8 +200,9 @@ def wavefront(dx: int, dy: int) -> tuple[int, int]:
 
 
 @numba.njit(cache=True, parallel=True, nogil=True)
-def _path_tiles(C, img, L, S, dx, dy, a, b, row_major, so, si, th, tw, p1, p2, gamma, adapt,
-                first=()):  # pragma: no cover - compiled
+def _path_tiles(
+    C, img, L, S, dx, dy, a, b, row_major, so, si, th, tw, p1, p2, gamma, adapt, first=()
+):  # pragma: no cover - compiled
     """One axis direction, tile after tile: the image cut into ``th`` x ``tw`` (rows x columns)
     tiles taken a tile anti-diagonal ``a tx + b ty = t`` at a time, its tiles in parallel, each
     tile's pixels in the :func:`scan` order. An axis direction's two predecessors are a row and a
