@@ -95,6 +95,38 @@ def _peak_child(label: str, ndisp: int) -> None:
     print(json.dumps(dict(label=label, shape=[h, w], ndisp=ndisp, peak=hwm, model=model)))
 
 
+#: MGM and SGM with census, at their defaults and at each other's number of directions: (label,
+#: method, options).
+SAME_DIRECTIONS = (
+    ("sgm-census (its default directions)", "sgm", {}),
+    ("sgm-census, 8 directions", "sgm", {"paths": 8}),
+    ("mgm-census (its default directions)", "mgm", {}),
+    ("mgm-census, 4 directions", "mgm", {"paths": 4}),
+)
+
+
+def same_directions(left, right, gt, ndisp: int, rounds: int) -> list[tuple]:
+    """(label, directions, bad-2 all, median seconds, median ratio to sgm-census's default in the
+    same round, median ratio to sgm-census with as many directions in the same round) for
+    :data:`SAME_DIRECTIONS`, timed in rounds (one run each a round, in-process after a warm-up)."""
+    from stereomatch import metrics
+    from stereomatch.registry import check_options
+    from stereomatch.timing import timed_match
+
+    paths = {lab: check_options(m, kw, cost="census")["paths"] for lab, m, kw in SAME_DIRECTIONS}
+    secs, bad2 = {lab: [] for lab, _, _ in SAME_DIRECTIONS}, {}
+    for _ in range(rounds):
+        for lab, m, kw in SAME_DIRECTIONS:
+            d, s = timed_match(left, right, method=m, cost="census", ndisp=ndisp, **kw)
+            secs[lab].append(s)
+            bad2[lab] = metrics.evaluate(d, gt)["bad2_all"]
+    sgm = {paths[lab]: np.array(secs[lab]) for lab, m, _ in SAME_DIRECTIONS if m == "sgm"}
+    base = np.array(secs[SAME_DIRECTIONS[0][0]])
+    return [(lab, paths[lab], bad2[lab], float(np.median(secs[lab])), float(np.median(np.array(secs[lab]) / base)),
+             float(np.median(np.array(secs[lab]) / sgm[paths[lab]])) if paths[lab] in sgm else float("nan"))
+            for lab, _, _ in SAME_DIRECTIONS]  # fmt: skip
+
+
 def _cold_child(label: str) -> None:
     """In a fresh process: the first call (no warm-up) and a second one; prints JSON seconds."""
     import time
@@ -270,6 +302,8 @@ def main(argv=None):
         steps.append((chain[k - 1], now - before))
         before = now
     print("sgm-census steps: " + ", ".join(f"{n} {t * 1000:.0f} ms" for n, t in steps), flush=True)
+    like = same_directions(left, right, gt, ndisp, max(args.repeat, 5))
+    print("same directions: " + ", ".join(f"{r[0]} {r[3]:.3f} s ({r[4]:.2f}x, {r[5]:.2f}x)" for r in like), flush=True)
     beside = []
     for label in ["sgbm", *[c for c in args.contended.split(",") if c]]:
         if label == "sgbm":
@@ -356,6 +390,20 @@ def main(argv=None):
         "|---|---|",
     ]
     lines += [f"| {n} | {t:.3f} |" for n, t in steps]
+    lines += [
+        "",
+        "### MGM beside SGM with the same directions",
+        "",
+        "sgm-census runs 4 directions by default, mgm-census 8 (each chosen by tuning; an MGM direction reads "
+        "two predecessors where SGM's reads one, so it does about twice the arithmetic). The four timed in rounds "
+        "(one run each a round, in-process after a warm-up); ratios: medians of each round's ratio. bad-2 on "
+        "Motorcycle is **in-sample**.",
+        "",
+        "| combination | directions | bad-2 all (%) | s / pair | × sgm-census (its default) | "
+        "× sgm-census, same directions |",
+        "|---|---|---|---|---|---|",
+    ]
+    lines += [f"| {r[0]} | {r[1]} | {r[2]:.2f} | {r[3]:.3f} | {r[4]:.2f} | {r[5]:.2f} |" for r in like]
     lines += [
         "",
         "### Beside a second process",
