@@ -192,6 +192,34 @@ def record(label, scene, disp, seconds, factor, validity=None, **extra):
                 **extra)  # fmt: skip
 
 
+def _set_rates(r: dict, scene) -> bool:
+    """Set a record's time per megapixel and per gigadisparity from its seconds and its scene's
+    size (``record``'s rule); True where they changed (a record re-timed before the re-timing set
+    them kept its first run's)."""
+    mp = metrics.time_per_mp(r["seconds"], scene.left.shape)
+    gd = metrics.time_per_gd(r["seconds"], scene.left.shape, r.get("ndisp", scene.ndisp))
+    changed = not (np.isclose(r.get("seconds_per_mp", np.nan), mp, rtol=1e-12)
+                   and np.isclose(r.get("seconds_per_gd", np.nan), gd, rtol=1e-12))  # fmt: skip
+    r["seconds_per_mp"], r["seconds_per_gd"] = mp, gd
+    return bool(changed)
+
+
+def _retime(split: dict, records: list, scenes: dict, rounds: int) -> None:
+    """Each record's seconds measured ``rounds`` times, the records in rounds (one run each a round,
+    so that a slow phase of the machine falls on all of them alike), and set to the median."""
+    times = [[] for _ in records]
+    for _ in range(rounds):
+        for r, t in zip(records, times):
+            m, c = r["label"].split("-")
+            s = scenes[r["scene"]]
+            method, fixed = method_of(m)
+            t.append(timed_match(s.left, s.right, method=method, cost=c, ndisp=s.ndisp,
+                                 colour=s.colour if reads_colour(fixed) else None,
+                                 **split["chosen"][r["label"]])[1])  # fmt: skip
+    for r, t in zip(records, times):
+        r["seconds"], r["retimed"] = float(np.median(t)), True
+
+
 def _progress(label):
     last = [0.0]
 
@@ -374,6 +402,12 @@ def main(argv=None):
         action="store_true",
         help="re-time the --only combinations on the test sides of an existing --out file (a quiet machine)",
     )
+    ap.add_argument("--rounds", type=int, default=3, help="with --retime: runs per record, in rounds (the median kept)")
+    ap.add_argument(
+        "--recompute-rates",
+        action="store_true",
+        help="set every record's time per megapixel and per gigadisparity of an existing --out file from its seconds",
+    )
     ap.add_argument(
         "--merge",
         action="store_true",
@@ -418,7 +452,12 @@ def main(argv=None):
             ap.error(f"unknown variant in {m!r}; variants: {sorted(VARIANTS)}")
     pandora = (
         None
-        if args.no_pandora or args.defaults or args.merge or args.retime or (args.rescore and args.only)
+        if args.no_pandora
+        or args.defaults
+        or args.merge
+        or args.retime
+        or args.recompute_rates
+        or (args.rescore and args.only)
         else ensure_pandora(args.pandora_venv)
     )
     cache_dir = WORK / "protocol-cache"
@@ -481,7 +520,7 @@ def main(argv=None):
     cache_dir.mkdir(parents=True, exist_ok=True)
     if args.defaults:
         return choose_defaults(doc, args.splits, combos, cache_dir, args.out.with_name("defaults-all.json"))
-    if args.retime:  # the seconds of a run that shared the machine, measured again alone
+    if args.retime or args.recompute_rates:
         result = json.loads(args.out.read_text())
         labels = {f"{m}-{c}" for m, c in combos}
         for split in result["splits"]:
@@ -489,16 +528,13 @@ def main(argv=None):
                 continue
             test = protocol.split(doc, split["name"]).test
             scenes = {s.name: s for s in protocol.load_scenes(test, WORK / "scenes", colour=True)}
-            for r in split["records"]:
-                if r["label"] in labels:
-                    m, c = r["label"].split("-")
-                    s = scenes[r["scene"]]
-                    method, fixed = method_of(m)
-                    _, r["seconds"] = timed_match(s.left, s.right, method=method, cost=c, ndisp=s.ndisp,
-                                                  colour=s.colour if reads_colour(fixed) else None,
-                                                  **split["chosen"][r["label"]])  # fmt: skip
-                    r["retimed"] = True
-            print(f"  {split['name']}: re-timed {sorted(labels)}", flush=True)
+            if args.retime:  # the seconds of a run that shared the machine, measured again alone
+                _retime(split, [r for r in split["records"] if r["label"] in labels], scenes, args.rounds)
+                print(f"  {split['name']}: re-timed {sorted(labels)} ({args.rounds} rounds)", flush=True)
+            fixed_rates = sum(_set_rates(r, scenes[r["scene"]]) for r in split["records"] if "seconds" in r)
+            print(
+                f"  {split['name']}: {fixed_rates} records' time per MP and per GD set from their seconds", flush=True
+            )
         with io.atomic_write(args.out, "w") as fh:
             json.dump(result, fh, indent=1, default=list)
         return None

@@ -49,3 +49,23 @@ def test_the_runnable_library_example_runs():
     assert rest, "the runnable block is marked in docs/library.md"
     block = re.search(r"```python\n(.*?)```", rest, re.S).group(1)
     exec(compile(block, "docs/library.md", "exec"), {})
+
+
+def test_every_protocol_record_times_per_mp_and_gd_agree_with_its_seconds():
+    """The published time per megapixel and per gigadisparity follow each record's seconds: one
+    image size per scene (seconds / s-per-MP) and one per scene and ndisp (seconds / s-per-GD)
+    across every record, re-timed or not (a re-timing once left them at the first run's)."""
+    import json
+    from collections import defaultdict
+
+    doc = json.loads((REPO / "benchmarks" / "results" / "protocol.json").read_text())
+    mp, gd = defaultdict(list), defaultdict(list)
+    for split in doc["splits"]:
+        for r in split["records"]:
+            if r.get("seconds"):
+                mp[r["scene"]].append(r["seconds"] / r["seconds_per_mp"])
+                gd[r["scene"], r["ndisp"]].append(r["seconds"] / r["seconds_per_gd"])
+    assert mp and gd
+    for what in (mp, gd):
+        off = {k: (min(v), max(v)) for k, v in what.items() if max(v) > min(v) * (1 + 1e-9)}
+        assert not off, off
