@@ -192,6 +192,32 @@ def record(label, scene, disp, seconds, factor, validity=None, **extra):
                 **extra)  # fmt: skip
 
 
+def _current_spellings(*paths: Path) -> None:
+    """Rewrite the option names of our combinations' stored values (protocol.json's ``chosen``,
+    defaults-all.json's ``chosen`` and ``start``) in their current spelling (``speckle_size`` ->
+    ``speckle.size``: :func:`stereomatch.options.normalize_options`); values unchanged."""
+    import warnings
+
+    from stereomatch.options import normalize_options
+
+    def current(label, values):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", FutureWarning)  # the old spellings are what is renamed
+            return normalize_options(method_of(label.rsplit("-", 1)[0])[0], values)
+
+    for path in paths:
+        doc = json.loads(path.read_text())
+        if "splits" in doc:
+            for split in doc["splits"]:
+                split["chosen"] = {lab: current(lab, v) for lab, v in split["chosen"].items()}
+        else:
+            for lab, c in doc["combos"].items():
+                c.update({k: current(lab, c[k]) for k in ("chosen", "start") if k in c})
+        with io.atomic_write(path, "w") as fh:
+            json.dump(doc, fh, indent=1, default=list)
+        print(f"wrote {path}")
+
+
 def _set_rates(r: dict, scene) -> bool:
     """Set a record's time per megapixel and per gigadisparity from its seconds and its scene's
     size (``record``'s rule); True where they changed (a record re-timed before the re-timing set
@@ -404,6 +430,11 @@ def main(argv=None):
     )
     ap.add_argument("--rounds", type=int, default=3, help="with --retime: runs per record, in rounds (the median kept)")
     ap.add_argument(
+        "--current-spellings",
+        action="store_true",
+        help="rename our stored values' options (--out and defaults-all.json beside it) to their current spellings",
+    )
+    ap.add_argument(
         "--recompute-rates",
         action="store_true",
         help="set every record's time per megapixel and per gigadisparity of an existing --out file from its seconds",
@@ -520,6 +551,8 @@ def main(argv=None):
     cache_dir.mkdir(parents=True, exist_ok=True)
     if args.defaults:
         return choose_defaults(doc, args.splits, combos, cache_dir, args.out.with_name("defaults-all.json"))
+    if args.current_spellings:
+        return _current_spellings(args.out, args.out.with_name("defaults-all.json"))
     if args.retime or args.recompute_rates:
         result = json.loads(args.out.read_text())
         labels = {f"{m}-{c}" for m, c in combos}

@@ -69,3 +69,23 @@ def test_every_protocol_record_times_per_mp_and_gd_agree_with_its_seconds():
     for what in (mp, gd):
         off = {k: (min(v), max(v)) for k, v in what.items() if max(v) > min(v) * (1 + 1e-9)}
         assert not off, off
+
+
+def test_stored_values_use_the_current_option_spellings():
+    """Our combinations' values in the published results (what a user copies) take no deprecated
+    spelling: each normalises without a warning (``bench_protocol.py --current-spellings``)."""
+    import json
+    import warnings
+
+    from stereomatch.options import normalize_options
+
+    results = REPO / "benchmarks" / "results"
+    stored = [(lab, v) for split in json.loads((results / "protocol.json").read_text())["splits"]
+              for lab, v in split["chosen"].items()]  # fmt: skip
+    for lab, c in json.loads((results / "defaults-all.json").read_text())["combos"].items():
+        stored += [(lab, c[k]) for k in ("chosen", "start") if k in c]
+    assert len(stored) > 40
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", FutureWarning)
+        for lab, values in stored:
+            normalize_options(lab.rsplit("-", 1)[0].partition("+")[0], values)
