@@ -122,7 +122,7 @@ def test_tiled_axis_paths_equal_the_sequential_kernel_bit_for_bit(rng, direction
     image, one pixel, one tile for all, a whole row wide)."""
 
     def tiles(C, img, L, S, dx, dy, args):
-        mg._path_tiles(C, img, L, S, dx, dy, *mg.wavefront(dx, dy), *mg.scan(dx, dy, 23, 37), *tile, *args)
+        mg._path_tiles(C, img, L, S, dx, dy, *mg.wavefront(dx, dy), *mg.scan(dx, dy, 23, 37), *tile, *args, ())
 
     _against_the_sequential_kernel(rng, direction, tiles)
 

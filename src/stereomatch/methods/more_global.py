@@ -201,7 +201,7 @@ def wavefront(dx: int, dy: int) -> tuple[int, int]:
 
 @numba.njit(cache=True, parallel=True, nogil=True)
 def _path_tiles(
-    C, img, L, S, dx, dy, a, b, row_major, so, si, th, tw, p1, p2, gamma, adapt, first=()
+    C, img, L, S, dx, dy, a, b, row_major, so, si, th, tw, p1, p2, gamma, adapt, first
 ):  # pragma: no cover - compiled
     """One axis direction, tile after tile: the image cut into ``th`` x ``tw`` (rows x columns)
     tiles taken a tile anti-diagonal ``a tx + b ty = t`` at a time, its tiles in parallel, each
@@ -211,7 +211,8 @@ def _path_tiles(
     instead of one per pixel anti-diagonal (what stalls beside another process). ``first``: ``()``,
     or ``(True,)`` on the first direction, which writes S instead of adding to it (no zeroed S
     to read): a tuple's length is known when the kernel is compiled, so each case has its own
-    branch-free pixel loop (a run-time flag cost this loop its vectorisation: 2.2x slower)."""
+    branch-free pixel loop (a run-time flag cost this loop its vectorisation: 2.2x slower). Always
+    passed: left to a default, numba compiled the loop with less of it vectorised."""
     H, W, D = C.shape
     write = len(first) > 0
     mins = np.empty((H, W), np.int32)
