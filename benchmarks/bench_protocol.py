@@ -69,6 +69,14 @@ def method_of(label: str) -> tuple[str, dict]:
     return method, dict(VARIANTS[variant]) if variant else {}
 
 
+def parse(label: str) -> tuple[str, str, dict]:
+    """``"sgm+cbca-census"`` -> ("sgm", "census", {"aggregation": "cbca"}): a record's label as its
+    method, cost and the variant's fixed options."""
+    m, cost = label.rsplit("-", 1)
+    method, fixed = method_of(m)
+    return method, cost, fixed
+
+
 PEERS = {"opencv_sgbm": ("opencv_sgbm", "native", {"mode": "sgbm"})}
 #: The peers tuned on the tune side with the same coordinate search as ours (their grids: the
 #: spec's tune space for SGBM, :data:`PANDORA_SPACE` for Pandora), labelled ``<peer>-tuned``.
@@ -187,9 +195,14 @@ def record(label, scene, disp, seconds, factor, validity=None, **extra):
     return dict(label=label, scene=scene.name, **{k.replace("_nonocc", ""): v for k, v in nonocc.items()},
                 **full, avgerr_full=e["avgerr_nonocc"] * factor, rms_full=e["rms_nonocc"] * factor,
                 bad2_all=e["bad2_all"], corr=e["corr"], density=float(100.0 * own.mean()), filled=filled,
-                seconds=seconds, seconds_per_mp=metrics.time_per_mp(seconds, disp.shape),
-                seconds_per_gd=metrics.time_per_gd(seconds, disp.shape, scene.ndisp), ndisp=scene.ndisp,
+                seconds=seconds, **_rates(seconds, disp.shape, scene.ndisp), ndisp=scene.ndisp,
                 **extra)  # fmt: skip
+
+
+def _rates(seconds: float, shape: tuple[int, int], ndisp: int) -> dict:
+    """A record's time per megapixel and per gigadisparity (MiddEval3's time columns)."""
+    return dict(seconds_per_mp=metrics.time_per_mp(seconds, shape),
+                seconds_per_gd=metrics.time_per_gd(seconds, shape, ndisp))  # fmt: skip
 
 
 def _current_spellings(*paths: Path) -> None:
@@ -203,7 +216,7 @@ def _current_spellings(*paths: Path) -> None:
     def current(label, values):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", FutureWarning)  # the old spellings are what is renamed
-            return normalize_options(method_of(label.rsplit("-", 1)[0])[0], values)
+            return normalize_options(parse(label)[0], values)
 
     for path in paths:
         doc = json.loads(path.read_text())
@@ -220,14 +233,12 @@ def _current_spellings(*paths: Path) -> None:
 
 def _set_rates(r: dict, scene) -> bool:
     """Set a record's time per megapixel and per gigadisparity from its seconds and its scene's
-    size (``record``'s rule); True where they changed (a record re-timed before the re-timing set
-    them kept its first run's)."""
-    mp = metrics.time_per_mp(r["seconds"], scene.left.shape)
-    gd = metrics.time_per_gd(r["seconds"], scene.left.shape, r.get("ndisp", scene.ndisp))
-    changed = not (np.isclose(r.get("seconds_per_mp", np.nan), mp, rtol=1e-12)
-                   and np.isclose(r.get("seconds_per_gd", np.nan), gd, rtol=1e-12))  # fmt: skip
-    r["seconds_per_mp"], r["seconds_per_gd"] = mp, gd
-    return bool(changed)
+    size (:func:`_rates`, ``record``'s rule); True where they changed (a record re-timed before
+    the re-timing set them kept its first run's)."""
+    new = _rates(r["seconds"], scene.left.shape, r.get("ndisp", scene.ndisp))
+    changed = any(r.get(k) != v for k, v in new.items())
+    r.update(new)
+    return changed
 
 
 def _retime(split: dict, records: list, scenes: dict, rounds: int) -> None:
@@ -236,9 +247,8 @@ def _retime(split: dict, records: list, scenes: dict, rounds: int) -> None:
     times = [[] for _ in records]
     for _ in range(rounds):
         for r, t in zip(records, times):
-            m, c = r["label"].split("-")
+            method, c, fixed = parse(r["label"])
             s = scenes[r["scene"]]
-            method, fixed = method_of(m)
             t.append(timed_match(s.left, s.right, method=method, cost=c, ndisp=s.ndisp,
                                  colour=s.colour if reads_colour(fixed) else None,
                                  **split["chosen"][r["label"]])[1])  # fmt: skip
@@ -393,8 +403,7 @@ def leave_family_out(doc, names, labels, cache_dir, out):
     by_name = {s.name: s for s in scenes}
     result = json.loads(out.read_text()) if out.exists() else {}
     for label in labels:
-        m, c = label.rsplit("-", 1)
-        method, fixed = method_of(m)
+        method, c, fixed = parse(label)
         r = tuning.tune(method, c, scenes, folds="family", cache=cache_dir / "lofo.jsonl", fixed=fixed,
                         progress=_progress(f"{label} (leave one family out)"))  # fmt: skip
         records = []
@@ -481,16 +490,12 @@ def main(argv=None):
     for m, _ in combos:
         if m.partition("+")[2] and m.partition("+")[2] not in VARIANTS:
             ap.error(f"unknown variant in {m!r}; variants: {sorted(VARIANTS)}")
-    pandora = (
-        None
-        if args.no_pandora
-        or args.defaults
-        or args.merge
-        or args.retime
-        or args.recompute_rates
-        or (args.rescore and args.only)
-        else ensure_pandora(args.pandora_venv)
-    )
+
+    def pandora():
+        """Pandora's interpreter for the modes that run it (its environment built on first use),
+        or None with --no-pandora."""
+        return None if args.no_pandora else ensure_pandora(args.pandora_venv)
+
     cache_dir = WORK / "protocol-cache"
     cache_dir.mkdir(parents=True, exist_ok=True)
     if args.lofo:
@@ -507,8 +512,8 @@ def main(argv=None):
                                 progress=_progress(label))  # fmt: skip
                 peer_chosen[label], split["tune_objective"][label] = r.chosen, r.objective_chosen
                 print(f"  {split['name']} {label}: {r.chosen} (tune {r.objective_chosen:.2f} %)", flush=True)
-            if pandora is not None:
-                values, obj = tune_pandora(pandora, scenes, cache_dir / f"{split['name']}-pandora.jsonl",
+            if (python := pandora()) is not None:
+                values, obj = tune_pandora(python, scenes, cache_dir / f"{split['name']}-pandora.jsonl",
                                            _progress("pandora-full-tuned"))  # fmt: skip
                 peer_chosen["pandora-full-tuned"], split["tune_objective"]["pandora-full-tuned"] = values, obj
                 print(f"  {split['name']} pandora-full-tuned: {values} (tune {obj:.2f} %)", flush=True)
@@ -531,7 +536,7 @@ def main(argv=None):
                           peer_chosen=split.get("peer_chosen", {}))  # fmt: skip
             later = {r["label"] for r in split["records"] if r.get("later_run")}
             new = run_split(doc, split["name"], [tuple(lab.rsplit("-", 1)) for lab in labels],
-                            None if args.only else pandora, cache_dir,
+                            None if args.only else pandora(), cache_dir,
                             peers=not args.only, chosen_before=before)  # fmt: skip
             for r in new["records"]:
                 if args.only and r["label"] in later:  # a full rescore is one run
@@ -612,7 +617,7 @@ def main(argv=None):
         machine=dict(cpu_count=os.cpu_count(), platform=platform.platform(), python=platform.python_version(),
                      opencv=cv2.__version__, opencv_threads=cv2.getNumThreads(),
                      numba_threads=int(os.environ.get("NUMBA_NUM_THREADS", os.cpu_count() or 1))),
-        splits=[run_split(doc, n, combos, pandora, cache_dir) for n in args.splits],
+        splits=[run_split(doc, n, combos, pandora(), cache_dir) for n in args.splits],
     )  # fmt: skip
     with io.atomic_write(args.out, "w") as fh:
         json.dump(result, fh, indent=1, default=list)

@@ -42,17 +42,10 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-from bench_protocol import method_of
+from bench_protocol import parse
 
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "benchmarks" / "results" / "strongest.md"
-
-
-def parse(label: str) -> tuple[str, str, dict]:
-    """``sgm+cbca-census`` -> ("sgm", "census", {"aggregation": "cbca"}) (bench_protocol's labels)."""
-    m, cost = label.split("-")
-    method, fixed = method_of(m)
-    return method, cost, fixed
 
 
 def motorcycle(scale: int = 1):
@@ -123,7 +116,7 @@ def same_directions(left, right, gt, ndisp: int, rounds: int) -> list[tuple]:
     sgm = {paths[lab]: np.array(secs[lab]) for lab, m, _ in SAME_DIRECTIONS if m == "sgm"}
     base = np.array(secs[SAME_DIRECTIONS[0][0]])
     return [(lab, paths[lab], bad2[lab], float(np.median(secs[lab])), float(np.median(np.array(secs[lab]) / base)),
-             float(np.median(np.array(secs[lab]) / sgm[paths[lab]])) if paths[lab] in sgm else float("nan"))
+             float(np.median(np.array(secs[lab]) / sgm[paths[lab]])))
             for lab, _, _ in SAME_DIRECTIONS]  # fmt: skip
 
 
